@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.22)
+project(transteleop LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(TT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TT_WERROR "Treat warnings as errors on project targets" ON)
+option(TT_NATIVE "Tune for the build machine (-march=native)" ON)
+
+if(TT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TT_NATIVE AND NOT TT_SANITIZE)
+  add_compile_options(-march=native)
+endif()
+
+# Project-wide warning flags, applied per target so third-party headers stay quiet (-isystem).
+add_library(tt_warnings INTERFACE)
+target_compile_options(tt_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+if(TT_WERROR)
+  target_compile_options(tt_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+
+# Where the fetched third-party assets (the WebXR hand meshes) live; setup.sh fills it.
+set(TT_ASSET_CACHE "${CMAKE_SOURCE_DIR}/.cache/assets" CACHE PATH "Fetched asset cache")
+set(TT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Team shared/ folder with test assets")
+
+add_subdirectory(render)
+add_subdirectory(cli)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)
