@@ -28,7 +28,15 @@ if(TT_WERROR)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# Debian splits OpenCV; only core/imgproc/imgcodecs are installed (libopencv-dev would pull ~190
+# packages and is the only one shipping OpenCVConfig.cmake), so the target is declared here.
+find_path(TT_OPENCV_INCLUDE opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(tt_opencv INTERFACE)
+target_include_directories(tt_opencv SYSTEM INTERFACE ${TT_OPENCV_INCLUDE})
+foreach(module core imgproc imgcodecs)
+  find_library(TT_OPENCV_${module} opencv_${module} REQUIRED)
+  target_link_libraries(tt_opencv INTERFACE ${TT_OPENCV_${module}})
+endforeach()
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)

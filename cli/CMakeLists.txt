@@ -1,4 +1,8 @@
+# The subcommands live in a library so tests can call them; main.cc is only the dispatcher.
 file(GLOB TT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-add_executable(transteleop ${TT_CLI_SOURCES})
-target_link_libraries(transteleop PRIVATE tt_render tt_warnings)
+list(REMOVE_ITEM TT_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_library(tt_cli STATIC ${TT_CLI_SOURCES})
+target_link_libraries(tt_cli PUBLIC tt_render PRIVATE tt_warnings)
+add_executable(transteleop main.cc)
+target_link_libraries(transteleop PRIVATE tt_cli tt_warnings)
 set_target_properties(transteleop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

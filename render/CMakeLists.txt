@@ -3,6 +3,6 @@ file(GLOB TT_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(tt_render STATIC ${TT_RENDER_SOURCES})
 target_include_directories(tt_render PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(tt_render
-  PUBLIC Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp Threads::Threads
+  PUBLIC Eigen3::Eigen tt_opencv yaml-cpp Threads::Threads
   PRIVATE tt_warnings PkgConfig::OSMESA PkgConfig::ASSIMP PkgConfig::URDFDOM)
 target_compile_definitions(tt_render PRIVATE TT_ASSET_CACHE="${TT_ASSET_CACHE}")

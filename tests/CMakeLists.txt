@@ -4,7 +4,7 @@ include(GoogleTest)
 # One test binary per source folder; tests/<folder>/*_test.cc.
 file(GLOB TT_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*_test.cc)
 add_executable(render_tests ${TT_RENDER_TESTS})
-target_link_libraries(render_tests PRIVATE tt_render tt_warnings GTest::gtest GTest::gtest_main)
+target_link_libraries(render_tests PRIVATE tt_cli tt_render tt_warnings GTest::gtest GTest::gtest_main)
 target_compile_definitions(render_tests PRIVATE
   TT_SHARED_DIR="${TT_SHARED_DIR}" TT_ASSET_CACHE="${TT_ASSET_CACHE}"
   TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop" TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,11 @@
+// The subcommands of the `transteleop` binary. Each takes the arguments after its own name
+// (argv[0] is the first argument, not the program) and returns the process exit code.
+#pragma once
+
+namespace transteleop {
+
+int run_model_command(int argc, char** argv);   // transteleop model info ...   (cmd_model.cc)
+int run_render_command(int argc, char** argv);  // transteleop render ...       (cmd_render.cc)
+int run_demo_command(int argc, char** argv);    // transteleop demo ...         (cmd_demo.cc)
+
+}  // namespace transteleop
