@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Sets up the machine, builds, and runs every test: the Release build, then the same tests
+# under AddressSanitizer + UndefinedBehaviorSanitizer.   scripts/test.sh [--no-asan]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+asan=1
+[ "${1:-}" = "--no-asan" ] && asan=0
+
+scripts/setup.sh
+(cd build && ctest --output-on-failure -j2)
+if ((asan)); then
+  scripts/setup.sh --asan
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j2)
+fi
