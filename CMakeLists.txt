@@ -49,6 +49,7 @@ set(TT_ASSET_CACHE "${CMAKE_SOURCE_DIR}/.cache/assets" CACHE PATH "Fetched asset
 set(TT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Team shared/ folder with test assets")
 
 add_subdirectory(render)
+add_subdirectory(dataset)
 add_subdirectory(train)
 add_subdirectory(cli)
 

@@ -18,3 +18,14 @@ if(TT_TRAIN_TESTS)
   target_compile_definitions(train_tests PRIVATE TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(train_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()
+
+file(GLOB_RECURSE TT_DATASET_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dataset/*_test.cc)
+if(TT_DATASET_TESTS)
+  add_executable(dataset_tests ${TT_DATASET_TESTS})
+  target_link_libraries(dataset_tests PRIVATE tt_cli tt_dataset tt_warnings GTest::gtest GTest::gtest_main)
+  target_compile_definitions(dataset_tests PRIVATE
+    TT_SHARED_DIR="${TT_SHARED_DIR}" TT_ASSET_CACHE="${TT_ASSET_CACHE}"
+    TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop" TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(dataset_tests transteleop)
+  gtest_discover_tests(dataset_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()
