@@ -3,5 +3,10 @@ file(GLOB_RECURSE TT_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 if(TT_TRAIN_SOURCES)
   add_library(tt_train STATIC ${TT_TRAIN_SOURCES})
   target_include_directories(tt_train PUBLIC ${CMAKE_SOURCE_DIR})
-  target_link_libraries(tt_train PUBLIC tt_render Eigen3::Eigen Threads::Threads PRIVATE tt_warnings)
+  # oneDNN (Debian libdnnl-dev) for the blocked fp32 sgemm and the bf16 matmul; it is built
+# against libgomp, whose omp_set_num_threads keeps each call on the calling thread.
+find_library(TT_DNNL_LIBRARY dnnl REQUIRED)
+find_library(TT_GOMP_LIBRARY gomp PATHS /usr/lib/gcc/x86_64-linux-gnu/12 REQUIRED)
+target_link_libraries(tt_train PUBLIC tt_render Eigen3::Eigen Threads::Threads
+                      PRIVATE ${TT_DNNL_LIBRARY} ${TT_GOMP_LIBRARY} tt_warnings)
 endif()

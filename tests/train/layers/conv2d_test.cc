@@ -1,0 +1,98 @@
+#include "train/layers/conv2d.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/train/grad_check.h"
+
+namespace transteleop {
+namespace {
+using testing::GradVar;
+using testing::random_tensor;
+using testing::TensorD;
+
+struct ConvCase {
+  int cin, cout, k, s, p, h, w;
+  bool bias;
+};
+
+TEST(Conv2dTest, GradientsMatchFiniteDifferences) {
+  ThreadPool pool(2);
+  ExecContext ctx(&pool);
+  Rng rng(1);
+  for (const ConvCase& cc : {ConvCase{2, 3, 3, 1, 1, 5, 4, true}, ConvCase{3, 2, 3, 2, 1, 7, 6, false},
+                             ConvCase{1, 2, 7, 1, 0, 8, 9, true}, ConvCase{2, 2, 5, 2, 2, 6, 5, true}}) {
+    Conv2dT<double> L(cc.cin, cc.cout, cc.k, cc.s, cc.p, cc.bias);
+    L.W = random_tensor(L.W.shape(), &rng);
+    if (cc.bias) L.b = random_tensor(L.b.shape(), &rng);
+    TensorD x = random_tensor({2, cc.cin, cc.h, cc.w}, &rng);
+    TensorD r = random_tensor(L.output_shape(x.shape()), &rng);
+    auto loss = [&] {
+      TensorD y;
+      Conv2dT<double>::Cache c;
+      L.forward(ctx, x, &y, &c);
+      return testing::dot(y, r);
+    };
+    TensorD y, dx;
+    Conv2dT<double>::Cache c;
+    L.forward(ctx, x, &y, &c);
+    L.backward(ctx, r, c, &dx);
+    std::vector<GradVar> vars{{"x", &x, &dx}, {"W", &L.W, &L.dW}};
+    if (cc.bias) vars.push_back({"b", &L.b, &L.db});
+    EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng));
+  }
+}
+
+// The im2col + GEMM path against the direct loops, random odd shapes, 2 threads.
+TEST(Conv2dTest, FastPathMatchesReference) {
+  ThreadPool pool(2);
+  ExecContext fast(&pool), ref(&pool);
+  ref.fast = false;
+  Rng rng(2);
+  for (int trial = 0; trial < 8; ++trial) {
+    const int cin = 1 + int(rng.index(6)), cout = 1 + int(rng.index(7));
+    const int k = 1 + 2 * int(rng.index(3)), s = 1 + int(rng.index(2)), p = int(rng.index(k));
+    const int h = k + int(rng.index(12)), w = k + int(rng.index(13)), n = 1 + int(rng.index(5));
+    const bool bias = rng.bernoulli(0.5);
+    Conv2d L(cin, cout, k, s, p, bias);
+    L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
+    if (bias) L.b = tensor_cast<float>(random_tensor(L.b.shape(), &rng));
+    Tensor x = tensor_cast<float>(random_tensor({n, cin, h, w}, &rng));
+    Tensor dy = tensor_cast<float>(random_tensor(L.output_shape(x.shape()), &rng));
+    Tensor y_f, y_r, dx_f, dx_r;
+    Conv2d::Cache cf, cr;
+    L.forward(fast, x, &y_f, &cf);
+    L.forward(ref, x, &y_r, &cr);
+    EXPECT_LT(testing::max_rel_diff(y_f, y_r), 1e-5) << "trial " << trial;
+    L.backward(fast, dy, cf, &dx_f);
+    Tensor dW_f = L.dW, db_f = L.db;
+    L.dW.zero();
+    if (bias) L.db.zero();
+    L.backward(ref, dy, cr, &dx_r);
+    EXPECT_LT(testing::max_rel_diff(dx_f, dx_r), 1e-5) << "trial " << trial;
+    EXPECT_LT(testing::max_rel_diff(dW_f, L.dW), 1e-5) << "trial " << trial;
+    if (bias) {
+      EXPECT_LT(testing::max_rel_diff(db_f, L.db), 1e-5) << "trial " << trial;
+    }
+  }
+}
+
+// Grouped small maps (several images per product) and bf16 inputs stay close to fp32.
+TEST(Conv2dTest, Bf16PathIsCloseToFp32) {
+  ThreadPool pool(2);
+  ExecContext fp32(&pool), bf16(&pool);
+  bf16.bf16 = true;
+  Rng rng(3);
+  Conv2d L(16, 24, 3, 1, 1, true);
+  L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
+  Tensor x = tensor_cast<float>(random_tensor({5, 16, 6, 6}, &rng));
+  Tensor y32, y16;
+  Conv2d::Cache c32, c16;
+  L.forward(fp32, x, &y32, &c32);
+  L.forward(bf16, x, &y16, &c16);
+  const double d = testing::max_rel_diff(y16, y32);
+  EXPECT_LT(d, 2e-2);
+  EXPECT_GT(d, 0);  // bf16 really was used
+}
+
+}  // namespace
+}  // namespace transteleop

@@ -1,0 +1,30 @@
+// What a layer needs to run besides its inputs: the thread pool, the mode (train/eval), which
+// kernels to use, and per-thread scratch buffers shared by all layers (grow-only, so a
+// steady-state step does not allocate).
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "train/tensor.h"
+#include "train/thread_pool.h"
+
+namespace transteleop {
+
+struct ExecContext {
+  explicit ExecContext(ThreadPool* pool_in) : pool(pool_in), scratch_(pool_in->num_threads()) {}
+
+  ThreadPool* pool;
+  bool training = true;  // BatchNorm uses batch statistics, Dropout drops
+  bool fast = true;      // float layers use the blocked-GEMM path; false = simple reference loops
+  bool bf16 = false;     // fast path feeds bf16 inputs to the matrix products (fp32 accumulate)
+
+  // Scratch buffer `slot` of thread `thread`; contents are garbage between layer calls.
+  static constexpr int kScratchSlots = 4;
+  Tensor& scratch(int thread, int slot) { return scratch_[thread][slot]; }
+
+ private:
+  std::vector<std::array<Tensor, kScratchSlots>> scratch_;
+};
+
+}  // namespace transteleop

@@ -1,0 +1,132 @@
+#include "train/layers/batch_norm.h"
+
+#include <cmath>
+
+namespace transteleop {
+
+template <typename T>
+BatchNormT<T>::BatchNormT(int c, double e, double m) : channels(c), eps(e), momentum(m) {
+  gamma.resize({c});
+  gamma.fill(T(1));
+  beta.resize_zero({c});
+  dgamma.resize_zero({c});
+  dbeta.resize_zero({c});
+  running_mean.resize_zero({c});
+  running_var.resize({c});
+  running_var.fill(T(1));
+}
+
+template <typename T>
+std::vector<ParamRefT<T>> BatchNormT<T>::params() {
+  return {{"weight", &gamma, &dgamma}, {"bias", &beta, &dbeta}};
+}
+template <typename T>
+std::vector<ParamRefT<T>> BatchNormT<T>::buffers() {
+  return {{"running_mean", &running_mean, nullptr}, {"running_var", &running_var, nullptr}};
+}
+
+namespace {
+// x viewed as (N, C, S): S = H*W for maps, 1 for features.
+int64_t spatial(const Shape& s) {
+  int64_t n = 1;
+  for (int i = 2; i < s.rank; ++i) n *= s[i];
+  return n;
+}
+}  // namespace
+
+template <typename T>
+void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) {
+  const Shape& s = x.shape();
+  TT_CHECK((s.rank == 2 || s.rank == 4) && s[1] == channels, "batch norm input ", s,
+           " expected (N, ", channels, "[, H, W])");
+  const int N = s[0];
+  const int64_t S = spatial(s), M = N * S;
+  y->resize(s);
+  c->xhat.resize(s);
+  c->invstd.resize({channels});
+  c->training = ctx.training;
+  TT_CHECK(!ctx.training || M > 1, "batch norm in training mode needs more than one value per "
+           "channel, got input ", s);
+  ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
+    for (int64_t ch = c0; ch < c1; ++ch) {
+      double mean, var;
+      if (ctx.training) {
+        // Two passes in double: the mean, then the centred sum of squares (no cancellation).
+        double sum = 0;
+        for (int n = 0; n < N; ++n) {
+          const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
+          for (int64_t i = 0; i < S; ++i) sum += xp[i];
+        }
+        mean = sum / M;
+        double sq = 0;
+        for (int n = 0; n < N; ++n) {
+          const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
+          for (int64_t i = 0; i < S; ++i) sq += (xp[i] - mean) * (xp[i] - mean);
+        }
+        var = sq / M;
+        running_mean[ch] = T((1 - momentum) * running_mean[ch] + momentum * mean);
+        running_var[ch] = T((1 - momentum) * running_var[ch] + momentum * sq / (M - 1));
+      } else {
+        mean = running_mean[ch];
+        var = running_var[ch];
+      }
+      const T inv = T(1 / std::sqrt(var + eps));
+      c->invstd[ch] = inv;
+      const T m = T(mean), g = gamma[ch], bt = beta[ch];
+      for (int n = 0; n < N; ++n) {
+        const int64_t off = (int64_t(n) * channels + ch) * S;
+        for (int64_t i = 0; i < S; ++i) {
+          const T xh = (x[off + i] - m) * inv;
+          c->xhat[off + i] = xh;
+          (*y)[off + i] = g * xh + bt;
+        }
+      }
+    }
+  });
+}
+
+// Train mode: dxhat = gamma dy;  dx = invstd / M * (M dxhat - sum(dxhat) - xhat sum(dxhat xhat)).
+// Eval mode: the statistics are constants, dx = gamma invstd dy.
+template <typename T>
+void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c,
+                             TensorT<T>* dx) {
+  const Shape& s = c.xhat.shape();
+  TT_CHECK(dy.shape() == s, "batch norm backward: dy ", dy.shape(), " expected ", s);
+  const int N = s[0];
+  const int64_t S = spatial(s), M = N * S;
+  if (dx) dx->resize(s);
+  ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
+    for (int64_t ch = c0; ch < c1; ++ch) {
+      double sum_dy = 0, sum_dy_xhat = 0;
+      for (int n = 0; n < N; ++n) {
+        const int64_t off = (int64_t(n) * channels + ch) * S;
+        for (int64_t i = 0; i < S; ++i) {
+          sum_dy += dy[off + i];
+          sum_dy_xhat += dy[off + i] * c.xhat[off + i];
+        }
+      }
+      dgamma[ch] += T(sum_dy_xhat);
+      dbeta[ch] += T(sum_dy);
+      if (!dx) continue;
+      const T g = gamma[ch], inv = c.invstd[ch];
+      if (c.training) {
+        const T k = g * inv, mean_dy = T(sum_dy / M), mean_dy_xhat = T(sum_dy_xhat / M);
+        for (int n = 0; n < N; ++n) {
+          const int64_t off = (int64_t(n) * channels + ch) * S;
+          for (int64_t i = 0; i < S; ++i)
+            (*dx)[off + i] = k * (dy[off + i] - mean_dy - c.xhat[off + i] * mean_dy_xhat);
+        }
+      } else {
+        for (int n = 0; n < N; ++n) {
+          const int64_t off = (int64_t(n) * channels + ch) * S;
+          for (int64_t i = 0; i < S; ++i) (*dx)[off + i] = g * inv * dy[off + i];
+        }
+      }
+    }
+  });
+}
+
+template struct BatchNormT<float>;
+template struct BatchNormT<double>;
+
+}  // namespace transteleop

@@ -1,0 +1,42 @@
+// Batch normalisation over (N, C) features (BatchNorm1d) or (N, C, H, W) maps (BatchNorm2d):
+// per channel c, statistics over the batch (and the pixels),
+//   train: xhat = (x - mean_B) / sqrt(var_B + eps), var_B biased; running stats
+//          r <- (1 - momentum) r + momentum * stat_B, with the unbiased variance (as PyTorch);
+//   eval:  xhat = (x - running_mean) / sqrt(running_var + eps);
+//   y = gamma * xhat + beta.
+#pragma once
+
+#include <vector>
+
+#include "train/exec_context.h"
+#include "train/param.h"
+#include "train/tensor.h"
+
+namespace transteleop {
+
+template <typename T>
+struct BatchNormT {
+  explicit BatchNormT(int channels, double eps = 1e-5, double momentum = 0.1);
+
+  int channels;
+  double eps, momentum;
+  TensorT<T> gamma, beta;              // params: (C), (C)
+  TensorT<T> dgamma, dbeta;            // grads
+  TensorT<T> running_mean, running_var;  // buffers (C): updated by training-mode forward
+
+  struct Cache {
+    TensorT<T> xhat;    // same shape as x
+    TensorT<T> invstd;  // (C): 1 / sqrt(var + eps) of the statistics used
+    bool training = true;
+  };
+
+  // Not const: a training-mode forward updates the running statistics.
+  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c);
+  void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
+  std::vector<ParamRefT<T>> params();
+  std::vector<ParamRefT<T>> buffers();  // running statistics (grad = nullptr)
+};
+
+using BatchNorm = BatchNormT<float>;
+
+}  // namespace transteleop

@@ -1,0 +1,201 @@
+#include "train/layers/conv2d.h"
+
+#include <type_traits>
+
+#include "train/kernels/gemm.h"
+#include "train/kernels/im2col.h"
+#include "train/kernels/image_group.h"
+#include "train/layers/weight_grad_reduce.h"
+
+namespace transteleop {
+
+template <typename T>
+Conv2dT<T>::Conv2dT(int cin, int cout, int k, int s, int p, bool bias)
+    : in_channels(cin), out_channels(cout), kernel(k), stride(s), padding(p), has_bias(bias) {
+  TT_CHECK(cin > 0 && cout > 0 && k > 0 && s > 0 && p >= 0, "bad conv config");
+  W.resize_zero({cout, cin, k, k});
+  dW.resize_zero(W.shape());
+  if (bias) {
+    b.resize_zero({cout});
+    db.resize_zero({cout});
+  }
+}
+
+template <typename T>
+Shape Conv2dT<T>::output_shape(const Shape& x) const {
+  TT_CHECK(x.rank == 4 && x[1] == in_channels, "conv input ", x, " expected (N, ", in_channels,
+           ", H, W)");
+  const int oh = (x[2] + 2 * padding - kernel) / stride + 1;
+  const int ow = (x[3] + 2 * padding - kernel) / stride + 1;
+  TT_CHECK(oh > 0 && ow > 0, "conv input ", x, " too small for kernel ", kernel);
+  return {x[0], out_channels, oh, ow};
+}
+
+template <typename T>
+std::vector<ParamRefT<T>> Conv2dT<T>::params() {
+  std::vector<ParamRefT<T>> p{{"weight", &W, &dW}};
+  if (has_bias) p.push_back({"bias", &b, &db});
+  return p;
+}
+
+namespace {
+
+template <typename T>
+ConvGeometry geometry(const Conv2dT<T>& L, const Shape& xs, const Shape& ys) {
+  return {xs[1], xs[2], xs[3], L.kernel, L.stride, L.padding, ys[2], ys[3]};
+}
+
+// Direct loops: the reference the GEMM path is tested against, and the double path.
+template <typename T>
+void forward_reference(const Conv2dT<T>& L, const TensorT<T>& x, TensorT<T>* y) {
+  const Shape xs = x.shape(), ys = y->shape();
+  const int k = L.kernel;
+  for (int n = 0; n < ys[0]; ++n)
+    for (int o = 0; o < ys[1]; ++o)
+      for (int oh = 0; oh < ys[2]; ++oh)
+        for (int ow = 0; ow < ys[3]; ++ow) {
+          T sum = L.has_bias ? L.b[o] : T(0);
+          for (int c = 0; c < xs[1]; ++c)
+            for (int i = 0; i < k; ++i) {
+              const int h = oh * L.stride - L.padding + i;
+              if (h < 0 || h >= xs[2]) continue;
+              for (int j = 0; j < k; ++j) {
+                const int w = ow * L.stride - L.padding + j;
+                if (w < 0 || w >= xs[3]) continue;
+                sum += L.W[((int64_t(o) * xs[1] + c) * k + i) * k + j] *
+                       x[((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w];
+              }
+            }
+          (*y)[((int64_t(n) * ys[1] + o) * ys[2] + oh) * ys[3] + ow] = sum;
+        }
+}
+
+template <typename T>
+void backward_reference(Conv2dT<T>& L, const TensorT<T>& x, const TensorT<T>& dy, TensorT<T>* dx) {
+  const Shape xs = x.shape(), ys = dy.shape();
+  const int k = L.kernel;
+  if (dx) dx->resize_zero(xs);
+  for (int n = 0; n < ys[0]; ++n)
+    for (int o = 0; o < ys[1]; ++o)
+      for (int oh = 0; oh < ys[2]; ++oh)
+        for (int ow = 0; ow < ys[3]; ++ow) {
+          const T g = dy[((int64_t(n) * ys[1] + o) * ys[2] + oh) * ys[3] + ow];
+          if (L.has_bias) L.db[o] += g;
+          for (int c = 0; c < xs[1]; ++c)
+            for (int i = 0; i < k; ++i) {
+              const int h = oh * L.stride - L.padding + i;
+              if (h < 0 || h >= xs[2]) continue;
+              for (int j = 0; j < k; ++j) {
+                const int w = ow * L.stride - L.padding + j;
+                if (w < 0 || w >= xs[3]) continue;
+                const int64_t xi = ((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w;
+                const int64_t wi = ((int64_t(o) * xs[1] + c) * k + i) * k + j;
+                L.dW[wi] += g * x[xi];
+                if (dx) (*dx)[xi] += g * L.W[wi];
+              }
+            }
+        }
+}
+
+// im2col + GEMM, images split across threads, small maps grouped g images per product.
+void forward_fast(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y) {
+  const Shape xs = x.shape(), ys = y->shape();
+  const ConvGeometry geo = geometry(L, xs, ys);
+  const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
+  ctx.pool->parallel_for(ys[0], [&](int64_t n0, int64_t n1, int t) {
+    const int g_max = image_group_size(hw, n1 - n0);
+    Tensor& col = ctx.scratch(t, 0);
+    Tensor& out = ctx.scratch(t, 1);
+    col.resize({int(K), int(g_max * hw)});
+    if (g_max > 1) out.resize({L.out_channels, int(g_max * hw)});
+    for (int64_t n = n0; n < n1; n += g_max) {
+      const int g = static_cast<int>(std::min<int64_t>(g_max, n1 - n));
+      const int64_t cols = g * hw;
+      for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
+      float* dst = g == 1 ? y->data() + n * L.out_channels * hw : out.data();
+      GemmArgs a;
+      a.m = L.out_channels, a.n = cols, a.k = K, a.lda = K, a.ldb = cols, a.ldc = cols;
+      gemm(true, ctx.bf16, a, L.W.data(), col.data(), dst);
+      if (g > 1) scatter_images(out.data(), int(n), g, L.out_channels, hw, y->data());
+      if (L.has_bias)
+        for (int k = 0; k < g; ++k)
+          for (int o = 0; o < L.out_channels; ++o) {
+            float* row = y->data() + ((n + k) * L.out_channels + o) * hw;
+            for (int64_t p = 0; p < hw; ++p) row[p] += L.b[o];
+          }
+    }
+  });
+}
+
+void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
+                   Tensor* dx) {
+  const Shape xs = x.shape(), ys = dy.shape();
+  const ConvGeometry geo = geometry(L, xs, ys);
+  const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
+  const int Cout = L.out_channels;
+  if (dx) dx->resize_zero(xs);
+  WeightGradReduce reduce(ctx, L.W.size(), L.has_bias ? Cout : 0);
+  ctx.pool->parallel_for(ys[0], [&](int64_t n0, int64_t n1, int t) {
+    const int g_max = image_group_size(hw, n1 - n0);
+    Tensor& col = ctx.scratch(t, 0);
+    Tensor& dyg = ctx.scratch(t, 1);
+    col.resize({int(K), int(g_max * hw)});
+    if (g_max > 1) dyg.resize({Cout, int(g_max * hw)});
+    float* dW_t = reduce.weight_part(t);
+    float* db_t = reduce.bias_part(t);
+    for (int64_t n = n0; n < n1; n += g_max) {
+      const int g = static_cast<int>(std::min<int64_t>(g_max, n1 - n));
+      const int64_t cols = g * hw;
+      for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
+      const float* dyp = dy.data() + n * Cout * hw;
+      if (g > 1) {
+        gather_images(dy.data(), int(n), g, Cout, hw, dyg.data());
+        dyp = dyg.data();
+      }
+      // dW (Cout, K) += dy (Cout, cols) * col^T (cols, K)
+      GemmArgs a;
+      a.trans_b = true, a.m = Cout, a.n = K, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = K;
+      a.beta = 1.f;
+      gemm(true, ctx.bf16, a, dyp, col.data(), dW_t);
+      if (db_t)
+        for (int o = 0; o < Cout; ++o)
+          for (int64_t p = 0; p < cols; ++p) db_t[o] += dyp[o * cols + p];
+      if (dx) {
+        // dcol (K, cols) = W^T (K, Cout) * dy (Cout, cols), then scattered back to the pixels.
+        GemmArgs d;
+        d.trans_a = true, d.m = K, d.n = cols, d.k = Cout, d.lda = K, d.ldb = cols, d.ldc = cols;
+        gemm(true, ctx.bf16, d, L.W.data(), dyp, col.data());
+        for (int k = 0; k < g; ++k)
+          col2im_add(geo, col.data() + k * hw, cols, dx->data() + (n + k) * x_img);
+      }
+    }
+  });
+  reduce.add_into(&L.dW, L.has_bias ? &L.db : nullptr);
+}
+
+}  // namespace
+
+template <typename T>
+void Conv2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) const {
+  y->resize(output_shape(x.shape()));
+  c->x = &x;
+  if constexpr (std::is_same_v<T, float>) {
+    if (ctx.fast) return forward_fast(ctx, *this, x, y);
+  }
+  forward_reference(*this, x, y);
+}
+
+template <typename T>
+void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx) {
+  TT_CHECK(c.x && dy.shape() == output_shape(c.x->shape()), "conv backward: dy ", dy.shape(),
+           " does not match the forward output");
+  if constexpr (std::is_same_v<T, float>) {
+    if (ctx.fast) return backward_fast(ctx, *this, *c.x, dy, dx);
+  }
+  backward_reference(*this, *c.x, dy, dx);
+}
+
+template struct Conv2dT<float>;
+template struct Conv2dT<double>;
+
+}  // namespace transteleop

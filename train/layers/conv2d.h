@@ -1,0 +1,36 @@
+// 2-D convolution (cross-correlation, as in PyTorch), square kernel, zero padding.
+//   y[n][o][oh][ow] = b[o] + sum_{c,i,j} W[o][c][i][j] * x[n][c][oh*s - p + i][ow*s - p + j]
+// x: (N, Cin, H, W), y: (N, Cout, OH, OW), OH = (H + 2p - k) / s + 1.
+#pragma once
+
+#include <vector>
+
+#include "train/exec_context.h"
+#include "train/param.h"
+#include "train/tensor.h"
+
+namespace transteleop {
+
+template <typename T>
+struct Conv2dT {
+  Conv2dT(int in_channels, int out_channels, int kernel, int stride, int padding, bool bias);
+
+  int in_channels, out_channels, kernel, stride, padding;
+  bool has_bias;
+  TensorT<T> W, b;    // params: (Cout, Cin, k, k), (Cout) (empty without bias)
+  TensorT<T> dW, db;  // grads, same shapes; backward() accumulates (+=)
+
+  struct Cache {
+    const TensorT<T>* x = nullptr;  // the forward input, kept alive by the caller
+  };
+
+  Shape output_shape(const Shape& x) const;
+  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) const;
+  // Writes dx (skipped when dx is null, e.g. for the first layer), adds into dW, db.
+  void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
+  std::vector<ParamRefT<T>> params();
+};
+
+using Conv2d = Conv2dT<float>;
+
+}  // namespace transteleop

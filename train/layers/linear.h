@@ -1,0 +1,33 @@
+// Fully connected layer. y = x W^T + b.  x: (N, in), y: (N, out).
+#pragma once
+
+#include <vector>
+
+#include "train/exec_context.h"
+#include "train/param.h"
+#include "train/tensor.h"
+
+namespace transteleop {
+
+template <typename T>
+struct LinearT {
+  LinearT(int in_features, int out_features, bool bias = true);
+
+  int in_features, out_features;
+  bool has_bias;
+  TensorT<T> W, b;    // params: (out, in), (out)
+  TensorT<T> dW, db;  // grads, same shapes; backward() accumulates (+=)
+
+  struct Cache {
+    const TensorT<T>* x = nullptr;
+  };
+
+  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) const;
+  // Writes dx (skipped when null), adds into dW, db.
+  void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
+  std::vector<ParamRefT<T>> params();
+};
+
+using Linear = LinearT<float>;
+
+}  // namespace transteleop

@@ -1,0 +1,52 @@
+#include "train/layers/reflection_pad2d.h"
+
+namespace transteleop {
+
+namespace {
+inline int reflect(int i, int n) { return i < 0 ? -i : (i >= n ? 2 * n - 2 - i : i); }
+}  // namespace
+
+template <typename T>
+void ReflectionPad2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y,
+                                  Cache* c) const {
+  const Shape s = x.shape();
+  TT_CHECK(s.rank == 4 && pad < s[2] && pad < s[3], "reflection pad ", pad, " needs an (N, C, H, W)"
+           " input larger than the pad, got ", s);
+  const int H = s[2], W = s[3], OH = H + 2 * pad, OW = W + 2 * pad;
+  y->resize({s[0], s[1], OH, OW});
+  c->x_shape = s;
+  ctx.pool->parallel_for(int64_t(s[0]) * s[1], [&](int64_t b, int64_t e, int) {
+    for (int64_t nc = b; nc < e; ++nc) {
+      const T* xp = x.data() + nc * H * W;
+      T* yp = y->data() + nc * OH * OW;
+      for (int oh = 0; oh < OH; ++oh) {
+        const T* xr = xp + int64_t(reflect(oh - pad, H)) * W;
+        for (int ow = 0; ow < OW; ++ow) yp[oh * OW + ow] = xr[reflect(ow - pad, W)];
+      }
+    }
+  });
+}
+
+template <typename T>
+void ReflectionPad2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c,
+                                   TensorT<T>* dx) const {
+  const Shape s = c.x_shape;
+  const int H = s[2], W = s[3], OH = H + 2 * pad, OW = W + 2 * pad;
+  TT_CHECK(dy.shape() == Shape({s[0], s[1], OH, OW}), "reflection pad backward: dy ", dy.shape());
+  dx->resize_zero(s);
+  ctx.pool->parallel_for(int64_t(s[0]) * s[1], [&](int64_t b, int64_t e, int) {
+    for (int64_t nc = b; nc < e; ++nc) {
+      T* xp = dx->data() + nc * H * W;
+      const T* yp = dy.data() + nc * OH * OW;
+      for (int oh = 0; oh < OH; ++oh) {
+        T* xr = xp + int64_t(reflect(oh - pad, H)) * W;
+        for (int ow = 0; ow < OW; ++ow) xr[reflect(ow - pad, W)] += yp[oh * OW + ow];
+      }
+    }
+  });
+}
+
+template struct ReflectionPad2dT<float>;
+template struct ReflectionPad2dT<double>;
+
+}  // namespace transteleop

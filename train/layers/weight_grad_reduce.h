@@ -1,0 +1,45 @@
+// Per-thread partial weight/bias gradients for layers whose backward splits the batch across
+// threads: thread t accumulates into its own zeroed buffer, then the parts are added into the
+// layer's gradient in thread order (a fixed order, so the result is deterministic).
+#pragma once
+
+#include <cstdint>
+
+#include "train/exec_context.h"
+
+namespace transteleop {
+
+class WeightGradReduce {
+ public:
+  // Uses scratch slots 2 (weights) and 3 (bias) of every thread.
+  WeightGradReduce(ExecContext& ctx, int64_t weight_size, int64_t bias_size)
+      : ctx_(ctx), weight_size_(weight_size), bias_size_(bias_size) {
+    for (int t = 0; t < ctx.pool->num_threads(); ++t) {
+      ctx.scratch(t, 2).resize_zero({int(weight_size)});
+      if (bias_size) ctx.scratch(t, 3).resize_zero({int(bias_size)});
+    }
+  }
+  float* weight_part(int t) { return ctx_.scratch(t, 2).data(); }
+  float* bias_part(int t) { return bias_size_ ? ctx_.scratch(t, 3).data() : nullptr; }
+
+  void add_into(Tensor* dW, Tensor* db) {
+    const int threads = ctx_.pool->num_threads();
+    ctx_.pool->parallel_for(weight_size_, [&](int64_t b, int64_t e, int) {
+      for (int t = 0; t < threads; ++t) {
+        const float* part = ctx_.scratch(t, 2).data();
+        for (int64_t i = b; i < e; ++i) (*dW)[i] += part[i];
+      }
+    }, 4096);
+    if (db)
+      for (int t = 0; t < threads; ++t) {
+        const float* part = ctx_.scratch(t, 3).data();
+        for (int64_t i = 0; i < bias_size_; ++i) (*db)[i] += part[i];
+      }
+  }
+
+ private:
+  ExecContext& ctx_;
+  int64_t weight_size_, bias_size_;
+};
+
+}  // namespace transteleop

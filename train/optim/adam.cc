@@ -1,0 +1,42 @@
+#include "train/optim/adam.h"
+
+#include <cmath>
+
+namespace transteleop {
+
+Adam::Adam(std::vector<ParamRef> params, const AdamOptions& options)
+    : params_(std::move(params)), options_(options) {
+  TT_CHECK(options.lr > 0 && options.beta1 >= 0 && options.beta1 < 1 && options.beta2 >= 0 &&
+               options.beta2 < 1 && options.eps > 0,
+           "bad Adam options");
+  for (auto& p : params_) {
+    m_.emplace_back(p.value->shape());
+    m_.back().zero();
+    v_.emplace_back(p.value->shape());
+    v_.back().zero();
+  }
+}
+
+void Adam::step(ThreadPool& pool) {
+  ++t_;
+  const float b1 = float(options_.beta1), b2 = float(options_.beta2);
+  const float c1 = float(1 / (1 - std::pow(options_.beta1, double(t_))));
+  const float c2 = float(1 / (1 - std::pow(options_.beta2, double(t_))));
+  const float lr = float(options_.lr), eps = float(options_.eps), wd = float(options_.weight_decay);
+  for (size_t k = 0; k < params_.size(); ++k) {
+    float* p = params_[k].value->data();
+    const float* g = params_[k].grad->data();
+    float* m = m_[k].data();
+    float* v = v_[k].data();
+    pool.parallel_for(params_[k].value->size(), [&](int64_t b, int64_t e, int) {
+      for (int64_t i = b; i < e; ++i) {
+        const float gi = g[i] + wd * p[i];
+        m[i] = b1 * m[i] + (1 - b1) * gi;
+        v[i] = b2 * v[i] + (1 - b2) * gi * gi;
+        p[i] -= lr * (m[i] * c1) / (std::sqrt(v[i] * c2) + eps);
+      }
+    }, 32768);
+  }
+}
+
+}  // namespace transteleop
