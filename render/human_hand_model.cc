@@ -4,6 +4,8 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -39,6 +41,14 @@ void collect_joint_nodes(const aiNode* node, const Eigen::Affine3d& T_file_paren
   for (unsigned i = 0; i < node->mNumChildren; ++i) {
     collect_joint_nodes(node->mChildren[i], T_file_node, joints, duplicates);
   }
+}
+
+// max |m_ij| (a plain loop: Eigen's vectorised cwiseAbs().maxCoeff() on a Matrix4d trips a GCC 12
+// -Wmaybe-uninitialized false positive under AVX-512).
+double max_abs_entry(const Eigen::Matrix4d& m) {
+  double out = 0.0;
+  for (int i = 0; i < 16; ++i) out = std::max(out, std::abs(m.data()[i]));
+  return out;
 }
 
 std::string join(const std::vector<std::string>& names) {
@@ -148,9 +158,8 @@ HumanHandModel HumanHandModel::load(const std::string& path, HandSide side) {
     // mOffsetMatrix maps the file's mesh coordinates to the joint frame; ours take wrist-frame
     // points: T_joint_wrist = T_joint_file * T_file_wrist.
     model.inverse_bind_[j] = to_eigen(bone->mOffsetMatrix) * T_file_wrist;
-    const double bind_error =
-        ((model.T_wrist_joint_bind_[j] * model.inverse_bind_[j]).matrix() -
-         Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff();
+    const double bind_error = max_abs_entry(
+        (model.T_wrist_joint_bind_[j] * model.inverse_bind_[j]).matrix() - Eigen::Matrix4d::Identity());
     if (bind_error > kBindPoseTolerance) {
       throw fail(str("joint '", bone->mName.C_Str(), "': its node transform and its inverse bind ",
                      "matrix disagree (max |G * IBM - I| = ", bind_error, ", tolerance ",
