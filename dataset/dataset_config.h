@@ -1,0 +1,73 @@
+// The dataset generator's config (configs/dataset/*.yaml; every key in docs/dataset.md):
+//
+//   seed: 1                       # the whole dataset is a pure function of this file
+//   num_shards: 8
+//   samples_per_shard: 250
+//   split:                        # by shard, in shard order; exactly one of:
+//     fractions: {train: 0.75, val: 0.125, test: 0.125}
+//     # ranges: {train: [0, 6], val: [6, 7], test: [7, 8]}   # [begin, end) shard indices
+//   max_attempts: 20              # candidates per slot before the run fails
+//   deflate_level: 4              # 0..9
+//   robot:
+//     model: builtin:shadow_e_right   # or a URDF path
+//     package_paths: []               # where package:// URIs of a URDF are found
+//     mapping: ../robots/shadow_e_right.yaml   # hand_mapping.h; required
+//   human:
+//     mesh: ""                    # rigged hand glTF; "" = the fetched WebXR hand of the mapping's side
+//   pose_sampler: {...}           # pose_sampler.h: read_pose_sampler_config
+//   retarget: {...}               # retargeter.h: read_retarget_options
+//   sensor_noise: {...}           # render/sensor_noise.h
+//   human_crop: {...}             # render/hand_crop.h
+//
+// Relative paths are relative to the config file's directory. Unknown keys are rejected with the
+// closest valid key (render/config_reader.h).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dataset/pose_sampler.h"
+#include "dataset/retargeter.h"
+#include "dataset/shard_runner.h"
+#include "render/config_reader.h"
+
+namespace transteleop {
+
+inline constexpr const char* kSplitNames[3] = {"train", "val", "test"};
+
+struct DatasetConfig {
+  std::string yaml_text;  // the file's text, stored in every shard (generator_config)
+  std::string origin;     // the file name (for messages)
+  std::string base_dir;   // where relative paths start
+
+  uint64_t seed = 1;
+  int64_t num_shards = 1;
+  int64_t samples_per_shard = 100;
+  ShardRange split_ranges[3];  // train, val, test: a partition of [0, num_shards) in this order
+  int max_attempts = 20;
+  int deflate_level = 4;
+
+  std::string robot_model = "builtin:shadow_e_right";
+  std::vector<std::string> package_paths;  // resolved
+  std::string mapping_path;                // resolved
+  std::string human_mesh_path;             // resolved; "" = default for the mapping's side
+
+  PoseSamplerConfig pose_sampler;
+  RetargetOptions retarget;
+
+  int64_t total_samples() const { return num_shards * samples_per_shard; }
+  // The split of shard k: "train", "val" or "test".
+  const char* split_of(int64_t shard) const;
+};
+
+// Reads and checks a config file. Throws Error naming the file (and line) for YAML errors,
+// unknown keys (with the closest valid one), bad values (non-positive counts, fractions that do
+// not sum to 1, ranges that do not partition the shards, a deflate level outside 0..9), and
+// everything the nested readers reject.
+DatasetConfig load_dataset_config(const std::string& path);
+// The same from text; relative paths start at base_dir.
+DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::string& origin,
+                                   const std::string& base_dir);
+
+}  // namespace transteleop
