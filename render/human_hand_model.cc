@@ -75,12 +75,15 @@ HumanHandModel HumanHandModel::load(const std::string& path, HandSide side) {
         "scripts/setup.sh, which fetches it into .cache/assets/generic-hand/");
   }
 
-  // Triangulate and merge duplicate vertices only: no PreTransformVertices (it would bake node
+  // Triangulate, merge duplicate vertices, keep at most 4 weights a vertex (the 4 largest,
+  // renormalised; glTF's JOINTS_0 has 4 already). No PreTransformVertices (it would bake node
   // transforms into the vertices and drop the bones) and no unit or axis conversion (glTF is in
   // metres and stays so).
   Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_LBW_MAX_WEIGHTS, kMaxSkinInfluences);
   const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure);
+      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_LimitBoneWeights |
+                aiProcess_ValidateDataStructure);
   if (scene == nullptr || scene->mRootNode == nullptr) {
     throw fail(str("assimp could not read it: ", importer.GetErrorString()));
   }
@@ -177,20 +180,23 @@ HumanHandModel HumanHandModel::load(const std::string& path, HandSide side) {
                    " (expected only the ", kNumHumanHandJoints, " joint names of the spec)"));
   }
 
-  model.influence_begin_.reserve(num_vertices + 1);
-  model.influence_begin_.push_back(0);
+  model.skin_.resize(num_vertices);
+  model.num_influences_.resize(num_vertices);
   for (int v = 0; v < num_vertices; ++v) {
+    // LimitBoneWeights has already cut every vertex to the 4 largest weights.
+    TT_CHECK(per_vertex[v].size() <= static_cast<size_t>(kMaxSkinInfluences),
+             "vertex ", v, " has ", per_vertex[v].size(), " weights after LimitBoneWeights");
     double sum = 0.0;
     for (const SkinInfluence& s : per_vertex[v]) sum += s.weight;
     if (sum <= 1e-6) {
       throw fail(str("vertex ", v, " has no skin weight (sum ", sum,
                      "); expected every vertex bound to at least one joint"));
     }
-    for (SkinInfluence s : per_vertex[v]) {
-      s.weight = static_cast<float>(s.weight / sum);
-      model.influences_.push_back(s);
+    model.skin_[v].fill(SkinInfluence{0, 0.0f});
+    for (size_t i = 0; i < per_vertex[v].size(); ++i) {
+      model.skin_[v][i] = {per_vertex[v][i].joint, static_cast<float>(per_vertex[v][i].weight / sum)};
     }
-    model.influence_begin_.push_back(static_cast<int>(model.influences_.size()));
+    model.num_influences_[v] = static_cast<uint8_t>(per_vertex[v].size());
   }
 
   // Mesh in the wrist frame. The mesh node's own transform is not applied: a glTF skinned mesh

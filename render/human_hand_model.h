@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -31,6 +32,12 @@ struct SkinInfluence {
   int joint = 0;  // HumanHandJoint index
   float weight = 0.0f;
 };
+
+// At most 4 joints per vertex (glTF JOINTS_0; assimp's LimitBoneWeights keeps the 4 largest of
+// anything more). Skinning runs over all 4 slots, unused ones weight 0, so the inner loop has no
+// data-dependent branch (twice as fast as a variable-length loop here).
+inline constexpr int kMaxSkinInfluences = 4;
+using VertexSkin = std::array<SkinInfluence, kMaxSkinInfluences>;
 
 // <TT_ASSET_CACHE>/generic-hand/{right,left}.glb (fetched by scripts/setup.sh).
 std::string default_human_hand_path(HandSide side);
@@ -50,11 +57,12 @@ class HumanHandModel {
   const TriangleMesh& bind_mesh() const { return bind_mesh_; }
   int num_vertices() const { return static_cast<int>(bind_mesh_.vertices.size()); }
 
-  // The skin of vertex v: its nonzero weights (1..n of them, summing to 1).
+  // The skin of vertex v: its nonzero weights (1..4 of them, summing to 1).
   std::span<const SkinInfluence> influences(int vertex) const {
-    return {influences_.data() + influence_begin_[vertex],
-            influences_.data() + influence_begin_[vertex + 1]};
+    return {skin_[vertex].data(), static_cast<size_t>(num_influences_[vertex])};
   }
+  // The same, padded to kMaxSkinInfluences with weight-0 entries (joint 0): (V) entries.
+  const std::vector<VertexSkin>& padded_skin() const { return skin_; }
 
   // Bind (rest) transform of a joint in the wrist frame (near-rigid: the exporter's scales are
   // 1 +- 1e-7, kept as they are so the bind pose reproduces the file exactly).
@@ -91,8 +99,8 @@ class HumanHandModel {
   HandSide side_ = HandSide::kRight;
   std::string source_path_;
   TriangleMesh bind_mesh_;
-  std::vector<SkinInfluence> influences_;  // all vertices' influences, vertex after vertex
-  std::vector<int> influence_begin_;       // (V + 1) offsets into influences_
+  std::vector<VertexSkin> skin_;          // (V) nonzero influences first, then weight-0 padding
+  std::vector<uint8_t> num_influences_;   // (V) nonzero influences of each vertex
   std::array<Eigen::Affine3d, kNumHumanHandJoints> T_wrist_joint_bind_;
   std::array<Eigen::Affine3d, kNumHumanHandJoints> T_parent_joint_bind_;
   std::array<Eigen::Affine3d, kNumHumanHandJoints> inverse_bind_;

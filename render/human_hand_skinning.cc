@@ -73,6 +73,7 @@ void pose_human_hand(const HumanHandModel& model, const HandPose& pose, PosedHan
   forward_kinematics(model, pose, &T_world_joint);
   write_points(T_world_joint, &posed->keypoints_world_m, &posed->joints_world_m);
 
+  static_assert(kMaxSkinInfluences == 4, "the blend below is written out for 4 influences");
   // Skinning matrices S_j = T_world_j * B_j^-1 (3x4, float: the vertices are float).
   std::array<Eigen::Matrix<float, 3, 4>, kNumHumanHandJoints> S;
   for (int j = 0; j < kNumHumanHandJoints; ++j) {
@@ -81,14 +82,16 @@ void pose_human_hand(const HumanHandModel& model, const HandPose& pose, PosedHan
     S[j] = M.matrix().topRows<3>().cast<float>();
   }
 
-  // v' = (sum_j w_j S_j) [v; 1]: blend the matrices, then transform once.
+  // v' = (sum_j w_j S_j) [v; 1]: blend the matrices, then transform once. All 4 slots every
+  // time (padding has weight 0): branch-free, which is what makes this loop fast.
   const std::vector<Eigen::Vector3f>& bind = model.bind_mesh().vertices;
+  const std::vector<VertexSkin>& skin = model.padded_skin();
   const int num_vertices = model.num_vertices();
   posed->mesh.vertices.resize(num_vertices);
   for (int v = 0; v < num_vertices; ++v) {
-    const std::span<const SkinInfluence> skin = model.influences(v);
-    Eigen::Matrix<float, 3, 4> M = skin[0].weight * S[skin[0].joint];
-    for (size_t i = 1; i < skin.size(); ++i) M.noalias() += skin[i].weight * S[skin[i].joint];
+    const VertexSkin& s = skin[v];
+    const Eigen::Matrix<float, 3, 4> M = s[0].weight * S[s[0].joint] + s[1].weight * S[s[1].joint] +
+                                         s[2].weight * S[s[2].joint] + s[3].weight * S[s[3].joint];
     posed->mesh.vertices[v] = M.leftCols<3>() * bind[v] + M.col(3);
   }
   if (posed->triangles_source != model.identity_token()) {
