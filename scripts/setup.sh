@@ -27,7 +27,8 @@ packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates nodejs npm
   libeigen3-dev libceres-dev libassimp-dev libosmesa6-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libhdf5-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev libopenblas-dev
+  python3-torch python3-numpy
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -35,9 +36,10 @@ for p in "${packages[@]}"; do
 done
 # npm may come from outside Debian (a node install); only ask apt for it when npm is absent.
 if command -v npm >/dev/null 2>&1; then
-  missing=("${missing[@]/#npm/}"); missing=("${missing[@]/#nodejs/}")
+  kept=()
+  for p in "${missing[@]}"; do [ "$p" = npm ] || [ "$p" = nodejs ] || kept+=("$p"); done
+  missing=("${kept[@]}")
 fi
-read -r -a missing <<<"${missing[*]}"
 if ((${#missing[@]})); then
   sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
   say "installing Debian packages: ${missing[*]}"
