@@ -136,10 +136,10 @@ void validate_mount(const ForearmCameraMount& mount) {
 
 Eigen::Isometry3d T_wrist_camera(const ForearmCameraMount& mount) {
   validate_mount(mount);
-  const Eigen::Vector3d distal(0, 0, -1);
-  // Palmar direction (-Y) turned by the azimuth about the distal axis (positive toward +X).
+  const Eigen::Vector3d distal(0, 0, 1);
+  // Palmar direction (+y) turned by the azimuth about the distal axis (positive toward +x).
   const Eigen::Vector3d palmar =
-      std::cos(mount.azimuth_rad) * Eigen::Vector3d(0, -1, 0) +
+      std::cos(mount.azimuth_rad) * Eigen::Vector3d(0, 1, 0) +
       std::sin(mount.azimuth_rad) * Eigen::Vector3d(1, 0, 0);
   const double ce = std::cos(mount.elevation_rad), se = std::sin(mount.elevation_rad);
   const Eigen::Vector3d direction = ce * distal + se * palmar;  // target -> eye, unit

@@ -66,21 +66,20 @@ Camera frontal_robot_camera();
 // fx = fy = 475.066, cx = 315.945, cy = 245.287.
 CameraIntrinsics sr300_depth_intrinsics();
 
-// Where the forearm camera holder puts the camera, relative to the human wrist frame.
-// Wrist frame (the WebXR hand's `wrist` joint, metres): -Z points from the wrist toward the
-// fingers (distal), +Y out of the back of the hand (dorsal), so -Y is the palm normal (palmar);
-// X completes a right-handed frame (toward the little finger on a right hand).
+// Where the forearm camera holder puts the camera, relative to the human hand's wrist frame W
+// (human_hand_anatomy.h, HandPose::T_world_wrist; metres): origin at the wrist joint, +z from the
+// wrist toward the middle-finger MCP (distal), +y out of the palm (palmar), x = y cross z.
 //
-// The camera sits on a rod fixed to the forearm, `distance_m` from `target_wrist_m` (the palm
-// centre), looking back at the hand. Its direction from the target is the distal axis tilted by
-// `elevation_rad` toward the palmar side (0: straight out beyond the fingertips, pi/2: straight in
-// front of the palm), then turned by `azimuth_rad` about the distal axis (positive toward +X).
-// The image's up direction is the hand's distal direction for a frontal (pi/2) view, blending to
-// the dorsal direction as the elevation goes to 0, so the fingers point up in the image; `roll_rad`
-// then turns the camera frame about its optical axis (positive turns camera x toward camera y,
-// so the scene appears turned counter-clockwise in the image).
+// The camera sits on a rod fixed to the forearm, `distance_m` from `target_wrist_m` (about the
+// middle of the hand), looking back at the hand. Its direction from the target is the distal axis
+// tilted by `elevation_rad` toward the palmar side (0: straight out beyond the fingertips, pi/2:
+// straight in front of the palm), then turned by `azimuth_rad` about the distal axis (positive
+// toward +x). The image's up direction is the hand's distal direction for a frontal (pi/2) view,
+// blending to the dorsal direction (-y) as the elevation goes to 0, so the fingers point up in the
+// image; `roll_rad` then turns the camera frame about its optical axis (positive turns camera x
+// toward camera y, so the scene appears turned counter-clockwise in the image).
 struct ForearmCameraMount {
-  Eigen::Vector3d target_wrist_m{0.0, -0.01, -0.07};  // palm centre
+  Eigen::Vector3d target_wrist_m{0.0, 0.01, 0.07};  // between the palm centre and the fingers
   double distance_m = 0.35;   // SR300 works from 0.2 m; the paper's holder keeps ~0.3-0.4 m
   double elevation_rad = 1.0472;  // 60 deg: in front of the palm, from the fingertip side
   double azimuth_rad = 0.0;

@@ -4,8 +4,14 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "render/error.h"
+#include "render/human_hand_skinning.h"
+#include "render/kinematics.h"
+#include "render/robot_loader.h"
+#include "render/shadow_builtin.h"
+#include "tests/render/human_hand_test_support.h"
 
 namespace transteleop {
 namespace {
@@ -139,7 +145,7 @@ TEST(CameraTest, Sr300Intrinsics) {
   EXPECT_NO_THROW(validate_intrinsics(k));
 }
 
-TEST(CameraTest, ForearmCameraLooksAtThePalmFromTheMountDistance) {
+TEST(CameraTest, ForearmCameraLooksAtTheTargetFromTheMountDistance) {
   const ForearmCameraMount mount;
   const Eigen::Isometry3d T = T_wrist_camera(mount);
   EXPECT_NEAR((T.translation() - mount.target_wrist_m).norm(), mount.distance_m, 1e-12);
@@ -149,51 +155,27 @@ TEST(CameraTest, ForearmCameraLooksAtThePalmFromTheMountDistance) {
   const Eigen::Vector2d uv = project_world_px(c, mount.target_wrist_m);
   EXPECT_NEAR(uv.x(), c.intrinsics.cx_px, 1e-9);
   EXPECT_NEAR(uv.y(), c.intrinsics.cy_px, 1e-9);
-  // Camera on the palm side (-Y) and beyond the palm toward the fingers (-Z).
-  EXPECT_LT(T.translation().y(), -0.2);
-  EXPECT_LT(T.translation().z(), mount.target_wrist_m.z());
-}
-
-TEST(CameraTest, ForearmCameraSeesTheWebXrHand) {
-  // Joint positions of the WebXR generic right hand in its wrist frame (metres), read from
-  // right.glb: wrist, middle fingertip, thumb tip, little fingertip, index fingertip.
-  const std::vector<Eigen::Vector3d> points_wrist = {
-      {0, 0, 0}, {0.0073, -0.0086, -0.1774}, {-0.0779, -0.0488, -0.0917},
-      {0.0519, -0.0216, -0.1379}, {-0.0114, -0.0130, -0.1690}};
-  const Eigen::Isometry3d T_world_wrist =
-      pose_from_xyz_rpy({0.3, -0.2, 1.1}, {0.4, -0.3, 1.2});  // any pose: the camera moves along
-  const Camera c = forearm_human_camera(T_world_wrist);
-  EXPECT_NO_THROW(validate_camera(c));
-  for (const Eigen::Vector3d& p : points_wrist) {
-    double z = 0.0;
-    const Eigen::Vector2d uv = project_world_px(c, T_world_wrist * p, &z);
-    EXPECT_GT(z, 0.2);  // the SR300's minimum range
-    EXPECT_LT(z, 0.45);  // inside the crop's 450 mm cut-off
-    EXPECT_GT(uv.x(), 40);
-    EXPECT_LT(uv.x(), 600);
-    EXPECT_GT(uv.y(), 40);
-    EXPECT_LT(uv.y(), 440);
-  }
-  // Fingers point up in the image: the middle fingertip is above the wrist.
-  EXPECT_LT(project_world_px(c, T_world_wrist * points_wrist[1]).y(),
-            project_world_px(c, T_world_wrist * points_wrist[0]).y() - 50);
+  // Camera on the palm side (+y) and beyond the target toward the fingers (+z).
+  EXPECT_GT(T.translation().y(), 0.2);
+  EXPECT_GT(T.translation().z(), mount.target_wrist_m.z());
 }
 
 TEST(CameraTest, ForearmMountAnglesAndValidation) {
   ForearmCameraMount frontal;
   frontal.elevation_rad = M_PI / 2;
   const Eigen::Isometry3d T = T_wrist_camera(frontal);
-  // Straight in front of the palm: the camera looks along +Y (toward the palm), image up = distal.
-  EXPECT_TRUE(T.linear().col(2).isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
-  EXPECT_TRUE(T.linear().col(1).isApprox(Eigen::Vector3d(0, 0, 1), 1e-12));
+  // Straight in front of the palm: the camera looks along -y (at the palm), image up = distal (+z).
+  EXPECT_TRUE(T.linear().col(2).isApprox(Eigen::Vector3d(0, -1, 0), 1e-12));
+  EXPECT_TRUE(T.linear().col(1).isApprox(Eigen::Vector3d(0, 0, -1), 1e-12));
   ForearmCameraMount along = frontal;
   along.elevation_rad = 0.0;  // beyond the fingertips, looking back along the hand
-  EXPECT_TRUE(T_wrist_camera(along).linear().col(2).isApprox(Eigen::Vector3d(0, 0, 1), 1e-12));
+  EXPECT_TRUE(T_wrist_camera(along).linear().col(2).isApprox(Eigen::Vector3d(0, 0, -1), 1e-12));
+  EXPECT_TRUE(T_wrist_camera(along).linear().col(1).isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
   ForearmCameraMount rolled = frontal;
   rolled.roll_rad = M_PI / 2;
   EXPECT_TRUE(T_wrist_camera(rolled).linear().col(0).isApprox(T.linear().col(1), 1e-12));
   ForearmCameraMount turned = frontal;
-  turned.azimuth_rad = M_PI / 2;  // camera on the +X side
+  turned.azimuth_rad = M_PI / 2;  // camera on the +x side
   EXPECT_GT(T_wrist_camera(turned).translation().x(), 0.3);
 
   ForearmCameraMount bad;
@@ -202,6 +184,89 @@ TEST(CameraTest, ForearmMountAnglesAndValidation) {
   bad = ForearmCameraMount();
   bad.elevation_rad = std::numeric_limits<double>::quiet_NaN();
   expect_error_naming([&] { T_wrist_camera(bad); }, {"elevation_rad"});
+}
+
+// A hand pose with every angle drawn uniformly from its limits (seeded).
+HandPose random_hand_pose(std::mt19937_64* rng, const Eigen::Isometry3d& T_world_wrist) {
+  HandPose pose;
+  for (int i = 0; i < kNumHandDofs; ++i) {
+    const AngleRange range = hand_dof_limits(static_cast<HandDof>(i));
+    pose.angles_rad[i] = std::uniform_real_distribution<double>(range.lower_rad, range.upper_rad)(*rng);
+  }
+  pose.scale = std::uniform_real_distribution<double>(kMinHandScale, kMaxHandScale)(*rng);
+  pose.T_world_wrist = T_world_wrist;
+  return pose;
+}
+
+// Every keypoint and mesh vertex of the hand in front of the camera, inside the SR300 range and
+// the crop's 450 mm cut-off, and inside the image with a margin.
+void expect_hand_in_view(const Camera& camera, const PosedHand& posed, const std::string& label) {
+  double z_min = 1e9, z_max = -1e9;
+  Eigen::AlignedBox2d box;
+  for (const Eigen::Vector3f& v : posed.mesh.vertices) {
+    double z = 0.0;
+    box.extend(project_world_px(camera, v.cast<double>(), &z));
+    z_min = std::min(z_min, z);
+    z_max = std::max(z_max, z);
+  }
+  for (const Eigen::Vector3d& p : posed.keypoints_world_m) box.extend(project_world_px(camera, p));
+  EXPECT_GT(z_min, 0.2) << label;
+  EXPECT_LT(z_max, 0.45) << label;
+  EXPECT_GT(box.min().x(), 20) << label;
+  EXPECT_GT(box.min().y(), 20) << label;
+  EXPECT_LT(box.max().x(), camera.intrinsics.width_px - 20) << label;
+  EXPECT_LT(box.max().y(), camera.intrinsics.height_px - 20) << label;
+}
+
+TEST(CameraTest, ForearmCameraSeesTheHumanHandInEveryPose) {
+  for (HandSide side : {HandSide::kRight, HandSide::kLeft}) {
+    const HumanHandModel* model = testing_support::generic_hand(side);
+    ASSERT_NE(model, nullptr);
+    // The camera moves with the wrist, so any wrist pose gives the same image.
+    const Eigen::Isometry3d T_world_wrist = pose_from_xyz_rpy({0.3, -0.2, 1.1}, {0.4, -0.3, 1.2});
+    const Camera camera = forearm_human_camera(T_world_wrist);
+    EXPECT_NO_THROW(validate_camera(camera));
+    PosedHand posed;
+    HandPose bind;
+    bind.T_world_wrist = T_world_wrist;
+    pose_human_hand(*model, bind, &posed);
+    expect_hand_in_view(camera, posed, "bind pose");
+    // Fingers point up in the image: the middle fingertip well above the wrist.
+    const auto& k = posed.keypoints_world_m;
+    EXPECT_LT(project_world_px(camera, k[static_cast<int>(BigHandKeypoint::kMTIP)]).y(),
+              project_world_px(camera, k[static_cast<int>(BigHandKeypoint::kWrist)]).y() - 80);
+    std::mt19937_64 rng(7);
+    for (int i = 0; i < 40; ++i) {
+      pose_human_hand(*model, random_hand_pose(&rng, T_world_wrist), &posed);
+      expect_hand_in_view(camera, posed, "random pose " + std::to_string(i));
+    }
+  }
+}
+
+TEST(CameraTest, FrontalRobotCameraSeesTheShadowHandInEveryPose) {
+  const RobotModel robot = load_robot_model("builtin:shadow_e_right");
+  const Camera camera = frontal_robot_camera();
+  std::vector<int> keypoint_links;
+  for (const std::string& name : shadow_keypoint_link_names()) keypoint_links.push_back(robot.link_index(name));
+  std::mt19937_64 rng(3);
+  LinkPoses T_root_link;
+  for (int i = 0; i < 30; ++i) {
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(robot.num_dofs());
+    if (i > 0)
+      for (int d = 0; d < robot.num_dofs(); ++d)
+        q[d] = std::uniform_real_distribution<double>(robot.lower_limits()[d], robot.upper_limits()[d])(rng);
+    forward_kinematics(robot, q, &T_root_link);
+    for (int link : keypoint_links) {
+      double z = 0.0;
+      const Eigen::Vector2d uv = project_world_px(camera, T_root_link[link].translation(), &z);
+      EXPECT_GT(z, 0.35) << robot.link(link).name;
+      EXPECT_LT(z, 0.65) << robot.link(link).name;
+      EXPECT_GT(uv.x(), 20) << robot.link(link).name;
+      EXPECT_LT(uv.x(), 620) << robot.link(link).name;
+      EXPECT_GT(uv.y(), 20) << robot.link(link).name;
+      EXPECT_LT(uv.y(), 460) << robot.link(link).name;
+    }
+  }
 }
 
 }  // namespace

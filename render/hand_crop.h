@@ -1,0 +1,125 @@
+// The network's input crop (REFERENCE.md section 4, the release's): find the hand, cut a square
+// box around it, keep a 250 mm depth cube around the mean hand depth, resize to 96x96 and map
+// depth to [-1, 1] (near -1, far +1), background and everything outside the cube +1.
+//
+//   crop_hand            the human image (real SR300 frames at run time, renders in the dataset):
+//                        the hand is the nearest connected blob of depth;
+//   crop_around_keypoints the robot image: the box comes from known keypoints (their pixel
+//                        projections), and their crop pixel coordinates come back.
+//
+// Inputs are a depth image in mm (CV_32FC1, or CV_16UC1 as the camera gives it; 0 = no reading)
+// that is either the whole sensor frame or a window of it whose top-left pixel is origin_px in
+// the frame: everything outside the given image counts as background. A window render holding
+// the whole hand (plus a margin of one pixel) therefore crops exactly like the full frame.
+//
+// Resampling is nearest neighbour: crop pixel (i, j) takes the frame pixel that contains the
+// crop pixel's centre, frame (x, y) = box.x + floor((j + 0.5) * box.size / 96), same for rows, so no
+// crop pixel ever blends hand and background (area or linear interpolation would invent depths
+// between the hand and the +1 background at every silhouette edge).
+//
+// Coordinates: OpenCV pixel convention (camera.h); crop pixel centre (j, i) is frame point
+//   x = box.x - 0.5 + (j + 0.5) * box.size / n,   y likewise,   n = output size,
+// and frame_to_crop_px inverts it (continuous, so a keypoint keeps its sub-pixel position).
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "render/camera.h"
+
+namespace transteleop {
+
+// A square in frame pixels: pixels x_px .. x_px + size_px - 1 (same for y). May extend beyond the
+// frame (the outside reads as background).
+struct CropBox {
+  int x_px = 0, y_px = 0, size_px = 0;
+};
+
+// The depth cube: normalized = (depth - centre_mm) / half_range_mm, inside [-1, 1].
+struct DepthWindow {
+  double centre_mm = 0.0;
+  double half_range_mm = 125.0;
+  double to_mm(double normalized) const { return centre_mm + half_range_mm * normalized; }
+};
+
+struct CropGeometry {
+  CropBox box;
+  int output_size_px = 96;
+  Eigen::Vector2d crop_to_frame_px(const Eigen::Vector2d& crop_px) const;
+  Eigen::Vector2d frame_to_crop_px(const Eigen::Vector2d& frame_px) const;
+};
+
+struct CropResult {
+  bool found = false;
+  std::string failure;  // when !found: why, naming the frame size
+  cv::Mat1f image;      // (n, n) in [-1, 1], background +1
+  CropGeometry geometry;
+  DepthWindow window;
+  int hand_pixels = 0;      // pixels of the segmented hand (crop_hand) or foreground in the box
+  cv::Point seed_px{0, 0};  // crop_hand: the nearest pixel the hand was grown from (frame coords)
+  std::vector<Eigen::Vector2d> keypoints_crop_px;  // crop_around_keypoints: (K) crop pixels
+};
+
+struct HandCropOptions {
+  int output_size_px = 96;
+  double max_depth_mm = 450.0;   // readings beyond are dropped (the release's demo)
+  double cube_size_mm = 250.0;   // depth window = mean hand depth +- cube / 2
+  int padding_px = 10;           // around the hand's bounding box, before making it square
+  // Segmentation: region growing from the nearest reading over 8-neighbours whose depths differ by
+  // less than segment_gap_mm, never further than segment_extent_mm behind the seed.
+  double segment_gap_mm = 20.0;
+  double segment_extent_mm = 250.0;
+  int min_hand_pixels = 100;  // a smaller blob is a speck of noise: try the next nearest reading
+  int max_seeds = 16;         // blobs tried before giving up
+  // false (the release): every reading inside the depth cube and the box is kept;
+  // true: only the segmented hand's pixels, the rest is background.
+  bool keep_only_hand = false;
+};
+
+struct KeypointCropOptions {
+  int output_size_px = 96;
+  double cube_size_mm = 250.0;  // window = mean foreground depth inside the box +- cube / 2
+  int padding_px = 10;
+  double max_depth_mm = 0.0;  // > 0: readings beyond are dropped; 0: keep all
+};
+
+// Throw Error naming the field for non-positive sizes, negative padding, non-finite values.
+void validate_hand_crop(const HandCropOptions& options);
+void validate_keypoint_crop(const KeypointCropOptions& options);
+
+// Reusable buffers, so a real-time caller allocates nothing per frame after the first.
+struct CropScratch {
+  cv::Mat1f depth_mm;         // CV_16U input converted
+  cv::Mat1i label;            // (rows, cols) blob id per pixel, 0 = unvisited
+  std::vector<int> queue;     // region-growing frontier
+};
+
+// Finds and crops the hand. A frame without a hand (no reading in range, only specks) is not an
+// error: result->found = false and result->failure says why. An empty image or one that is not
+// CV_32FC1 / CV_16UC1 throws Error (saying what it found).
+void crop_hand(const cv::Mat& depth_mm, cv::Point origin_px, const HandCropOptions& options,
+               CropResult* result, CropScratch* scratch = nullptr);
+CropResult crop_hand(const cv::Mat& depth_mm, const HandCropOptions& options = {},
+                     cv::Point origin_px = {0, 0});
+
+// The square box crop_around_keypoints uses: the pixels containing the keypoints, padded, made
+// square (centred). Useful to choose a render window before rendering. Throws Error for no
+// keypoints or non-finite ones.
+CropBox keypoint_crop_box(const std::vector<Eigen::Vector2d>& keypoints_frame_px, int padding_px);
+
+// Crops around known keypoints (frame pixel coordinates). found = false (with the reason) when the
+// box holds no reading; result->keypoints_crop_px holds the keypoints in crop pixels.
+void crop_around_keypoints(const cv::Mat& depth_mm, cv::Point origin_px,
+                           const std::vector<Eigen::Vector2d>& keypoints_frame_px,
+                           const KeypointCropOptions& options, CropResult* result);
+CropResult crop_around_keypoints(const cv::Mat& depth_mm,
+                                 const std::vector<Eigen::Vector2d>& keypoints_frame_px,
+                                 const KeypointCropOptions& options = {},
+                                 cv::Point origin_px = {0, 0});
+// Projects world points with the camera first (points behind the camera throw Error).
+std::vector<Eigen::Vector2d> project_keypoints_px(const Camera& camera,
+                                                  const std::vector<Eigen::Vector3d>& points_world_m);
+
+}  // namespace transteleop
