@@ -1,0 +1,177 @@
+// bench/train: one full Transteleop train step (STN on, forward + backward + Adam(0.5, 0.999)),
+// for the compact and paper variants, at 1 and 2 threads, fp32 and bf16, and the same step in
+// PyTorch (tests/train/torch_reference.py bench, Debian's python3-torch) in the same run.
+// Prints median images/s, peak RSS and the ratio ours / PyTorch.
+//
+//   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
+//               [--no-bf16] [--no-torch]
+// Each configuration runs in its own child process so its peak RSS is its own.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "train/losses/transteleop_loss.h"
+#include "train/model/transteleop_net.h"
+#include "train/optim/adam.h"
+
+using namespace transteleop;
+
+namespace {
+
+struct Result {
+  double img_per_s = 0;
+  double peak_rss_mb = 0;
+  bool ok = false;
+};
+
+// Runs in the child: the timed train steps; prints the median step time to fd.
+void child_step(TransteleopVariant variant, int threads, bool bf16, int batch, int steps, int fd) {
+  TransteleopConfig cfg;
+  cfg.variant = variant;
+  TransteleopNet net(cfg);
+  Rng rng(1);
+  net.init(&rng);
+  ThreadPool pool(threads);
+  ExecContext ctx(&pool);
+  ctx.bf16 = bf16;
+  Adam adam(net.params(), AdamOptions{});
+  Tensor x({batch, 1, 96, 96}), target({batch, 1, 96, 96}), alpha({batch, 1, 96, 96}), tj({batch, 22});
+  for (int64_t i = 0; i < x.size(); ++i) {
+    x[i] = float(rng.uniform(-1, 1));
+    target[i] = float(rng.uniform(-1, 1));
+    alpha[i] = float(rng.uniform(0, 1));
+  }
+  for (int64_t i = 0; i < tj.size(); ++i) tj[i] = float(rng.uniform(0, 1));
+  Tensor d_image, d_joints;
+  auto params = net.params();
+  auto step = [&] {
+    for (auto& p : params) p.grad->zero();
+    auto out = net.forward(ctx, x, &rng);
+    hand_loss({}, *out.image, *out.joints, target, alpha, tj, &d_image, &d_joints);
+    net.backward(ctx, d_image, d_joints);
+    adam.step(pool);
+  };
+  step();  // warm-up: buffers reach their steady-state sizes, oneDNN kernels are generated
+  std::vector<double> times;
+  for (int s = 0; s < steps; ++s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    step();
+    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(times.begin(), times.end());
+  const std::string msg = std::to_string(times[times.size() / 2]) + "\n";
+  if (write(fd, msg.data(), msg.size()) < 0) _exit(3);
+}
+
+// Forks; the child runs fn(write_fd) (or execs argv if given); returns its output and peak RSS.
+template <typename F>
+std::string run_child(F&& fn, const std::vector<std::string>& argv, double* peak_rss_mb, bool* ok) {
+  int p[2];
+  if (pipe(p) != 0) return "";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(p[0]);
+    if (!argv.empty()) {
+      dup2(p[1], 1);
+      std::vector<char*> args;
+      for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      execv(args[0], args.data());
+      _exit(127);
+    }
+    fn(p[1]);
+    _exit(0);
+  }
+  close(p[1]);
+  std::string out;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(p[0], buf, sizeof buf)) > 0) out.append(buf, n);
+  close(p[0]);
+  int status = 0;
+  struct rusage ru;
+  wait4(pid, &status, 0, &ru);
+  *peak_rss_mb = ru.ru_maxrss / 1024.0;
+  *ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  return out;
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  for (std::string t; std::getline(ss, t, ',');) v.push_back(t);
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int batch = 32, steps = 5;
+  std::vector<std::string> variants{"compact", "paper"};
+  std::vector<int> thread_counts{1, 2};
+  bool bf16 = true, torch = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--batch") batch = std::stoi(next());
+    else if (a == "--steps") steps = std::stoi(next());
+    else if (a == "--variants") variants = split(next());
+    else if (a == "--threads") {
+      thread_counts.clear();
+      for (auto& t : split(next())) thread_counts.push_back(std::stoi(t));
+    } else if (a == "--no-bf16") bf16 = false;
+    else if (a == "--no-torch") torch = false;
+    else {
+      std::fprintf(stderr, "unknown option '%s' (expected --batch, --steps, --variants, --threads, "
+                   "--no-bf16, --no-torch)\n", a.c_str());
+      return 2;
+    }
+  }
+  // The PyTorch peer sits in the source tree; __FILE__ is this file's path at build time.
+  std::string script = __FILE__;
+  script = script.substr(0, script.rfind("/bench/")) + "/tests/train/torch_reference.py";
+  std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up)\n",
+              batch, steps);
+  std::printf("%-8s %-7s %-5s %10s %10s %12s %11s %8s\n", "variant", "threads", "prec", "ours img/s",
+              "ours MB", "torch img/s", "torch MB", "ratio");
+  for (const std::string& v : variants) {
+    const TransteleopVariant variant = v == "paper" ? TransteleopVariant::kPaper : TransteleopVariant::kCompact;
+    for (int t : thread_counts) {
+      Result torch_r;
+      if (torch) {
+        const std::string out = run_child([](int) {},
+                                          {"/usr/bin/python3", script, "bench", "--variant", v, "--threads",
+                                           std::to_string(t), "--batch", std::to_string(batch),
+                                           "--steps", std::to_string(steps)},
+                                          &torch_r.peak_rss_mb, &torch_r.ok);
+        const auto pos = out.find("img_per_s ");
+        if (torch_r.ok && pos != std::string::npos) torch_r.img_per_s = std::stod(out.substr(pos + 10));
+      }
+      for (int prec = 0; prec < (bf16 ? 2 : 1); ++prec) {
+        Result r;
+        const std::string out = run_child(
+            [&](int fd) { child_step(variant, t, prec == 1, batch, steps, fd); }, {}, &r.peak_rss_mb, &r.ok);
+        if (r.ok) r.img_per_s = batch / std::stod(out);
+        std::printf("%-8s %-7d %-5s %10.2f %10.0f %12.2f %11.0f %8.2f\n", v.c_str(), t,
+                    prec ? "bf16" : "fp32", r.img_per_s, r.peak_rss_mb, torch_r.img_per_s,
+                    torch_r.peak_rss_mb, torch_r.img_per_s > 0 ? r.img_per_s / torch_r.img_per_s : 0.0);
+        std::fflush(stdout);
+      }
+    }
+  }
+  return 0;
+}
