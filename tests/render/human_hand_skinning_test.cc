@@ -256,6 +256,30 @@ TEST(HumanHandSkinning, AbductionSpreadsAwayFromTheMiddleFinger) {
   EXPECT_LT(std::abs(moved.dot(hand->palm_normal_wrist())), 0.3 * moved.norm());
 }
 
+// MCP = universal joint, abduction outside flexion (R = R_abd R_flex): abduction turns the flexed
+// finger about the parent-fixed abduction axis, so the proximal bone's component along that
+// axis depends on flexion only. With the other order the flexed finger would twist instead.
+TEST(HumanHandSkinning, McpAbductionTurnsTheFlexedFingerAboutTheParentFixedAxis) {
+  const HumanHandModel* hand = generic_hand(HandSide::kRight);
+  ASSERT_NE(hand, nullptr);
+  for (auto [finger, mcp, pip] : {std::tuple{LongFinger::kIndex, K::kIMCP, K::kIPIP},
+                                  {LongFinger::kPinky, K::kPMCP, K::kPPIP}}) {
+    const HandDofAxis& abduction = hand->dof_axis(mcp_abduction_dof(finger));
+    const Eigen::Vector3d axis_wrist =
+        (hand->T_wrist_joint_bind(abduction.joint).linear() * abduction.axis_joint).normalized();
+    HandPose flexed;
+    flexed[mcp_flexion_dof(finger)] = 0.8;
+    HandPose flexed_abducted = flexed;
+    flexed_abducted[mcp_abduction_dof(finger)] = 0.3;
+    const PosedHand a = pose(*hand, flexed);
+    const PosedHand b = pose(*hand, flexed_abducted);
+    const Eigen::Vector3d bone_a = kp(a, pip) - kp(a, mcp);
+    const Eigen::Vector3d bone_b = kp(b, pip) - kp(b, mcp);
+    EXPECT_GT((bone_b - bone_a).norm(), 5e-3);  // abduction did move it
+    EXPECT_NEAR(bone_a.dot(axis_wrist), bone_b.dot(axis_wrist), 1e-9);
+  }
+}
+
 TEST(HumanHandSkinning, ScaleScalesAboutTheWrist) {
   const HumanHandModel* hand = generic_hand(HandSide::kRight);
   ASSERT_NE(hand, nullptr);
