@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "render/error.h"
+#include "render/render_config.h"
 
 namespace transteleop {
 
@@ -24,56 +25,71 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
   return (fs::path(base_dir) / path).lexically_normal().string();
 }
 
-void read_split(ConfigReader split, DatasetConfig* config) {
+}  // namespace
+
+SplitSpec read_split_spec(ConfigReader split) {
+  SplitSpec spec;
+  spec.where = split.where();
   const bool has_fractions = split.has("fractions"), has_ranges = split.has("ranges");
   if (has_fractions == has_ranges)
     throw Error(str(split.where(), ": give exactly one of 'fractions' (e.g. {train: 0.8, val: "
                     "0.1, test: 0.1}) or 'ranges' (e.g. {train: [0, 8], val: [8, 9], test: [9, "
                     "10]})"));
-  const int64_t n = config->num_shards;
+  spec.by_fractions = has_fractions;
   if (has_fractions) {
     ConfigReader fractions = split.section("fractions");
-    double f[3], sum = 0;
+    spec.where = fractions.where();
+    double sum = 0;
     for (int s = 0; s < 3; ++s) {
-      f[s] = fractions.get<double>(kSplitNames[s], 0.0);
-      if (!(f[s] >= 0.0 && f[s] <= 1.0))
-        throw Error(str(fractions.where(), ": '", kSplitNames[s], "' = ", f[s],
+      const double f = fractions.get<double>(kSplitNames[s], 0.0);
+      if (!(f >= 0.0 && f <= 1.0))
+        throw Error(str(fractions.where(), ": '", kSplitNames[s], "' = ", f,
                         " is not a fraction in [0, 1]"));
-      sum += f[s];
+      spec.fractions[s] = f;
+      sum += f;
     }
     fractions.finish();
     if (std::abs(sum - 1.0) > 1e-6)
       throw Error(str(fractions.where(), ": the fractions sum to ", sum, ", expected 1"));
-    // Shard counts: train and val rounded, test gets the rest; contiguous in that order.
-    const int64_t train = std::llround(f[0] * double(n));
-    const int64_t val = std::min<int64_t>(n - train, std::llround(f[1] * double(n)));
-    config->split_ranges[0] = {0, train};
-    config->split_ranges[1] = {train, train + val};
-    config->split_ranges[2] = {train + val, n};
   } else {
     ConfigReader ranges = split.section("ranges");
+    spec.where = ranges.where();
     int64_t expected_begin = 0;
     for (int s = 0; s < 3; ++s) {
-      const auto range = ranges.get<std::vector<int64_t>>(kSplitNames[s], {expected_begin, expected_begin});
+      const auto range =
+          ranges.get<std::vector<int64_t>>(kSplitNames[s], {expected_begin, expected_begin});
       if (range.size() != 2 || range[0] > range[1])
         throw Error(str(ranges.where(), ": '", kSplitNames[s],
                         "' expects [begin, end) shard indices with begin <= end"));
       if (range[0] != expected_begin)
         throw Error(str(ranges.where(), ": '", kSplitNames[s], "' starts at shard ", range[0],
-                        ", expected ", expected_begin, " (train, val, test must follow each other "
-                        "and cover [0, num_shards) = [0, ", n, "))"));
-      config->split_ranges[s] = {range[0], range[1]};
+                        ", expected ", expected_begin,
+                        " (train, val, test must follow each other from shard 0)"));
+      spec.ranges[s] = {range[0], range[1]};
       expected_begin = range[1];
     }
     ranges.finish();
-    if (expected_begin != n)
-      throw Error(str(ranges.where(), ": the ranges end at shard ", expected_begin,
-                      ", expected num_shards = ", n, " (every shard needs a split)"));
   }
   split.finish();
+  return spec;
 }
 
-}  // namespace
+void resolve_split(const SplitSpec& spec, int64_t num_shards, ShardRange ranges[3]) {
+  const int64_t n = num_shards;
+  if (spec.by_fractions) {
+    // Shard counts: train and val rounded, test gets the rest; contiguous in that order.
+    const int64_t train = std::min<int64_t>(n, std::llround(spec.fractions[0] * double(n)));
+    const int64_t val = std::min<int64_t>(n - train, std::llround(spec.fractions[1] * double(n)));
+    ranges[0] = {0, train};
+    ranges[1] = {train, train + val};
+    ranges[2] = {train + val, n};
+    return;
+  }
+  if (spec.ranges[2].end != n)
+    throw Error(str(spec.where, ": the ranges end at shard ", spec.ranges[2].end,
+                    ", expected num_shards = ", n, " (every shard needs a split)"));
+  for (int s = 0; s < 3; ++s) ranges[s] = spec.ranges[s];
+}
 
 DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::string& origin,
                                    const std::string& base_dir) {
@@ -91,7 +107,7 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
   if (config.samples_per_shard < 1)
     throw Error(str(root.where(), ": samples_per_shard = ", config.samples_per_shard,
                     ", expected >= 1"));
-  read_split(root.section("split"), &config);
+  resolve_split(read_split_spec(root.section("split")), config.num_shards, config.split_ranges);
   config.max_attempts = root.get<int>("max_attempts", config.max_attempts);
   if (config.max_attempts < 1)
     throw Error(str(root.where(), ": max_attempts = ", config.max_attempts, ", expected >= 1"));
@@ -112,6 +128,15 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
 
   config.pose_sampler = read_pose_sampler_config(root.section("pose_sampler"));
   config.retarget = read_retarget_options(root.section("retarget"));
+  config.sensor_noise =
+      read_sensor_noise_options(root.section("sensor_noise"), &config.sensor_noise_enabled);
+  config.human_crop = read_hand_crop_options(root.section("human_crop"));
+  config.robot_crop = read_keypoint_crop_options(root.section("robot_crop"));
+  if (config.human_crop.output_size_px != kPairCropSizePx ||
+      config.robot_crop.output_size_px != kPairCropSizePx)
+    throw Error(str(root.where(), ": human_crop and robot_crop output_size_px must be ",
+                    kPairCropSizePx, " (the shard format's crop size), found ",
+                    config.human_crop.output_size_px, " and ", config.robot_crop.output_size_px));
   root.finish();
   return config;
 }

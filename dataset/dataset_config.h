@@ -16,8 +16,9 @@
 //     mesh: ""                    # rigged hand glTF; "" = the fetched WebXR hand of the mapping's side
 //   pose_sampler: {...}           # pose_sampler.h: read_pose_sampler_config
 //   retarget: {...}               # retargeter.h: read_retarget_options
-//   sensor_noise: {...}           # render/sensor_noise.h
-//   human_crop: {...}             # render/hand_crop.h
+//   sensor_noise: {enabled: true, ...}   # render/sensor_noise.h (the human image only)
+//   human_crop: {...}             # render/hand_crop.h HandCropOptions (output_size_px must be 96)
+//   robot_crop: {...}             # render/hand_crop.h KeypointCropOptions (output_size_px 96)
 //
 // Relative paths are relative to the config file's directory. Unknown keys are rejected with the
 // closest valid key (render/config_reader.h).
@@ -31,6 +32,8 @@
 #include "dataset/retargeter.h"
 #include "dataset/shard_runner.h"
 #include "render/config_reader.h"
+#include "render/hand_crop.h"
+#include "render/sensor_noise.h"
 
 namespace transteleop {
 
@@ -55,11 +58,29 @@ struct DatasetConfig {
 
   PoseSamplerConfig pose_sampler;
   RetargetOptions retarget;
+  bool sensor_noise_enabled = true;
+  SensorNoiseOptions sensor_noise;
+  HandCropOptions human_crop;
+  KeypointCropOptions robot_crop;
 
   int64_t total_samples() const { return num_shards * samples_per_shard; }
   // The split of shard k: "train", "val" or "test".
   const char* split_of(int64_t shard) const;
 };
+
+// A `split` section before the number of shards is known: fractions or explicit ranges.
+struct SplitSpec {
+  bool by_fractions = true;
+  double fractions[3] = {1.0, 0.0, 0.0};  // train, val, test; sum 1
+  ShardRange ranges[3];                   // train, val, test; contiguous from 0
+  std::string where;                      // the section, for messages
+};
+// Throws Error for a section with neither or both forms, fractions outside [0, 1] or not
+// summing to 1, ranges that do not follow each other from shard 0.
+SplitSpec read_split_spec(ConfigReader split);
+// The shard ranges for num_shards shards: fractions give round(f_train n) train shards, then
+// round(f_val n) val shards, the rest test, in shard order; ranges must end at num_shards.
+void resolve_split(const SplitSpec& spec, int64_t num_shards, ShardRange ranges[3]);
 
 // Reads and checks a config file. Throws Error naming the file (and line) for YAML errors,
 // unknown keys (with the closest valid one), bad values (non-positive counts, fractions that do

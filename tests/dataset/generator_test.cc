@@ -196,3 +196,162 @@ TEST(ShardRunner, ParsesShardRanges) {
 
 }  // namespace
 }  // namespace transteleop
+
+// ---------------------------------------------------------------------------------------------
+// The synthetic pipeline end to end (needs the fetched WebXR hand mesh, as every human-hand test).
+
+#include "dataset/generator.h"
+#include "dataset/pose_sampler.h"
+#include "render/sensor_noise.h"
+#include "render/shadow_builtin.h"
+
+namespace transteleop {
+namespace {
+
+DatasetConfig tiny_config(int64_t shards = 2, int64_t samples = 6) {
+  const std::string text = str("seed: 5\nnum_shards: ", shards, "\nsamples_per_shard: ", samples,
+                               "\nsplit: {fractions: {train: 0.5, val: 0.5, test: 0}}\n"
+                               "robot: {mapping: ../robots/shadow_e_right.yaml}\n");
+  return parse_dataset_config(text, "tiny.yaml", std::string(TT_SOURCE_DIR) + "/configs/dataset");
+}
+
+std::shared_ptr<const GeneratorModels> tiny_models() {
+  static const std::shared_ptr<const GeneratorModels> models = load_generator_models(tiny_config());
+  return models;
+}
+
+TEST(Generator, ShardBytesAreTheSameForOneAndTwoThreads) {
+  const DatasetConfig config = tiny_config();
+  const auto models = tiny_models();
+  auto factory = [models] { return std::make_unique<SyntheticPairMaker>(models); };
+  const std::string one = testing::fresh_test_dir("generator_threads1");
+  const std::string two = testing::fresh_test_dir("generator_threads2");
+  const RunReport a = run_shards(synthetic_shard_plan(config), factory, one, quiet({0, 2}, 1));
+  const RunReport b = run_shards(synthetic_shard_plan(config), factory, two, quiet({0, 2}, 2));
+  EXPECT_EQ(a.pairs_written, 12);
+  EXPECT_EQ(b.pairs_written, 12);
+  EXPECT_EQ(a.rejected.total(), b.rejected.total());
+  for (int64_t k = 0; k < 2; ++k) {
+    const std::string split = config.split_of(k);
+    const std::string x = testing::read_bytes(shard_file_path(one, split, k));
+    const std::string y = testing::read_bytes(shard_file_path(two, split, k));
+    ASSERT_GT(x.size(), 10000u);
+    EXPECT_TRUE(x == y) << "shard " << k << " differs between 1 and 2 threads";
+  }
+  // Shard 1 alone (another node's --shards 1:2) is the same file too.
+  const std::string alone = testing::fresh_test_dir("generator_alone");
+  run_shards(synthetic_shard_plan(config), factory, alone, quiet({1, 2}, 2));
+  EXPECT_TRUE(testing::read_bytes(shard_file_path(alone, "val", 1)) ==
+              testing::read_bytes(shard_file_path(one, "val", 1)));
+}
+
+TEST(Generator, PairsAreConsistent) {
+  const DatasetConfig config = tiny_config();
+  SyntheticPairMaker maker(tiny_models());
+  const auto limits = shadow_release_joint_limits();
+  for (int64_t i = 0; i < 6; ++i) {
+    SCOPED_TRACE(i);
+    Pair pair = make_empty_pair();
+    const SlotOutcome outcome = maker.make(0, i, &pair);
+    ASSERT_TRUE(outcome.accepted);
+    EXPECT_EQ(pair.seed, candidate_seed(config.seed, 0, i, int(pair.attempts) - 1));
+    EXPECT_EQ(int64_t(pair.attempts), 1 + outcome.rejected.total());
+    EXPECT_EQ(pair.origin, PairOrigin::kSynthetic);
+    // Both crops show a hand: foreground below the +1 background, values in [-1, 1].
+    for (const cv::Mat1f* crop : {&pair.human_crop, &pair.robot_crop}) {
+      double lo = 0, hi = 0;
+      cv::minMaxLoc(*crop, &lo, &hi);
+      EXPECT_GE(lo, -1.0);
+      EXPECT_LE(hi, 1.0);
+      EXPECT_GT(cv::countNonZero(*crop < 1.0f), 300);
+    }
+    // Joints inside the release limits; fingertips close to their goals.
+    for (int j = 0; j < kPairNumJoints; ++j) {
+      EXPECT_GE(pair.joints_rad[j], limits.lower_rad[j] - 1e-5) << j;
+      EXPECT_LE(pair.joints_rad[j], limits.upper_rad[j] + 1e-5) << j;
+    }
+    for (float e : pair.retarget_tip_error_m) EXPECT_LE(e, 1e-3f * float(config.retarget.reject_tip_error_mm));
+    // Robot keypoints fall on the robot: inside the crop, on a foreground pixel or next to one.
+    for (const Eigen::Vector2f& k : pair.robot_keypoints_px) {
+      ASSERT_TRUE(k.x() >= 0 && k.x() < 96 && k.y() >= 0 && k.y() < 96) << k.transpose();
+      const int u = int(std::lround(k.x())), v = int(std::lround(k.y()));
+      float nearest = 1.0f;
+      for (int dv = -2; dv <= 2; ++dv)
+        for (int du = -2; du <= 2; ++du)
+          nearest = std::min(nearest, pair.robot_crop(std::clamp(v + dv, 0, 95), std::clamp(u + du, 0, 95)));
+      EXPECT_LT(nearest, 1.0f) << "keypoint " << k.transpose() << " is on the background";
+    }
+    // Human keypoints in front of the forearm camera, 0.15..0.6 m away; the sampled pose recorded.
+    for (const Eigen::Vector3f& p : pair.human_keypoints_camera_m) {
+      EXPECT_GT(p.z(), 0.15f);
+      EXPECT_LT(p.z(), 0.6f);
+    }
+    const HandSample hand = sample_hand(config.pose_sampler, pair.seed);
+    EXPECT_EQ(pair.hand_scale, hand.pose.scale);
+    EXPECT_EQ(pair.hand_angles_rad, effective_hand_angles(hand.pose));
+    const Eigen::Matrix4d expected_camera = frontal_robot_camera().T_world_camera.matrix();
+    EXPECT_EQ(pair.T_world_robot_camera.matrix(), expected_camera);
+  }
+}
+
+TEST(Generator, WindowRenderCropsLikeTheFullFrame) {
+  // The generator renders only the window around the hand; the same candidate through the full
+  // sensor frame (render, noise, crop) must give the same crop, bit for bit.
+  const DatasetConfig config = tiny_config();
+  const auto models = tiny_models();
+  SyntheticPairMaker maker(models);
+  DepthRenderer renderer;
+  for (int64_t i = 0; i < 3; ++i) {
+    Pair pair = make_empty_pair();
+    maker.make(1, i, &pair);
+    const HandSample hand = sample_hand(config.pose_sampler, pair.seed);
+    PosedHand posed;
+    pose_human_hand(*models->human, hand.pose, &posed);
+    const Camera camera = forearm_human_camera(Eigen::Isometry3d::Identity(), hand.camera_mount);
+    cv::Mat1f frame = renderer.render_mm(camera, {MeshInstance{&posed.mesh, Eigen::Isometry3f::Identity()}});
+    apply_sensor_noise(config.sensor_noise, camera.intrinsics, {0, 0},
+                       derive_sample_seed(pair.seed, 0x6E6F697365ull, 0), &frame);
+    const CropResult crop = crop_hand(frame, config.human_crop);
+    ASSERT_TRUE(crop.found);
+    EXPECT_EQ(cv::countNonZero(crop.image != pair.human_crop), 0) << "sample " << i;
+  }
+}
+
+TEST(Generator, ConfigErrorsNameTheKey) {
+  const std::string base = std::string(TT_SOURCE_DIR) + "/configs/dataset";
+  auto error = [&](const std::string& text) {
+    try {
+      parse_dataset_config(text, "bad.yaml", base);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string head = "num_shards: 10\nsamples_per_shard: 5\nrobot: {mapping: ../robots/shadow_e_right.yaml}\n";
+  EXPECT_NE(error(head + "split: {fractions: {train: 0.8, val: 0.1, test: 0.2}}\n").find("sum to 1.1"), std::string::npos);
+  EXPECT_NE(error(head + "split: {ranges: {train: [0, 8], val: [8, 9], test: [9, 11]}}\n").find("expected num_shards = 10"), std::string::npos);
+  EXPECT_NE(error(head + "split: {ranges: {train: [0, 8], val: [9, 10]}}\n").find("starts at shard 9"), std::string::npos);
+  EXPECT_NE(error(head + "split: {fractions: {train: 1}}\nsamples_per_shrad: 3\n").find("samples_per_shard"), std::string::npos);
+  EXPECT_NE(error(head + "split: {}\n").find("exactly one of"), std::string::npos);
+  EXPECT_NE(error(head + "split: {fractions: {train: 1}}\nhuman_crop: {output_size_px: 64}\n").find("must be 96"), std::string::npos);
+  const DatasetConfig ok = parse_dataset_config(head + "split: {ranges: {train: [0, 8], val: [8, 9], test: [9, 10]}}\n", "ok.yaml", base);
+  EXPECT_STREQ(ok.split_of(7), "train");
+  EXPECT_STREQ(ok.split_of(8), "val");
+  EXPECT_STREQ(ok.split_of(9), "test");
+  EXPECT_EQ(ok.mapping_path, std::string(TT_SOURCE_DIR) + "/configs/robots/shadow_e_right.yaml");
+  const DatasetConfig fractions = parse_dataset_config(head + "split: {fractions: {train: 0.8, val: 0.1, test: 0.1}}\n", "ok.yaml", base);
+  EXPECT_EQ(fractions.split_ranges[0].end, 8);
+  EXPECT_EQ(fractions.split_ranges[1].end, 9);
+  EXPECT_EQ(fractions.split_ranges[2].end, 10);
+}
+
+TEST(Generator, ShippedConfigsLoad) {
+  for (const char* name : {"demo.yaml", "paper.yaml"}) {
+    const DatasetConfig config = load_dataset_config(std::string(TT_SOURCE_DIR) + "/configs/dataset/" + name);
+    EXPECT_GT(config.total_samples(), 0) << name;
+  }
+  EXPECT_EQ(load_dataset_config(std::string(TT_SOURCE_DIR) + "/configs/dataset/paper.yaml").total_samples(), 400000);
+}
+
+}  // namespace
+}  // namespace transteleop

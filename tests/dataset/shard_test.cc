@@ -76,6 +76,23 @@ TEST(ShardFormat, Crc32MatchesTheStandardCheckValue) {
   EXPECT_EQ(crc32_update(part, reinterpret_cast<const uint8_t*>(text.data()) + 4, 5), 0xCBF43926u);
 }
 
+TEST(ShardFormat, Crc32MatchesTheBitwiseDefinitionForEveryLengthAndAlignment) {
+  std::vector<uint8_t> bytes(300);
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = uint8_t(testing::test_mix(i));
+  auto bitwise = [](const uint8_t* data, size_t n) {
+    uint32_t crc = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; ++i) {
+      crc ^= data[i];
+      for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+  };
+  for (size_t offset = 0; offset < 9; ++offset)
+    for (size_t n = 0; n + offset <= bytes.size(); n += 7)
+      ASSERT_EQ(crc32_update(0, bytes.data() + offset, n), bitwise(bytes.data() + offset, n))
+          << "offset " << offset << " length " << n;
+}
+
 TEST(ShardFormat, ChecksumCoversEveryField) {
   const Pair base = testing::test_pair(11);
   const uint32_t crc = sample_checksum(base);
@@ -285,11 +302,17 @@ TEST(Shard, ReadableWithH5py) {
   const std::string path = dir + "/shard.h5";
   write_shard(path, 40, 3);
   const Pair expected = testing::test_pair(41);
+  std::string field_names;
+  for (const ShardField& f : shard_fields()) field_names += str(field_names.empty() ? "" : ",", f.name);
   const std::string script = dir + "/read.py";
   {
     std::ofstream py(script);
-    py << "import sys, h5py, numpy as np\n"
+    py << "import sys, zlib, h5py, numpy as np\n"
           "f = h5py.File(sys.argv[1], 'r')\n"
+          "fields = sys.argv[2].split(',')\n"
+          "for i in range(f.attrs['count']):\n"
+          "    packed = b''.join(f[name][i:i + 1].tobytes() for name in fields)\n"
+          "    assert zlib.crc32(packed) == f['crc32'][i], (i, zlib.crc32(packed), f['crc32'][i])\n"
           "a = f.attrs\n"
           "assert a['format'] == 'transteleop.pairs', a['format']\n"
           "assert a['split'] == 'val' and a['complete'] == 1 and a['count'] == 3\n"
@@ -302,7 +325,7 @@ TEST(Shard, ReadableWithH5py) {
           "      int(f['seed'][1]), f['frame_name'][1].decode())\n";
   }
   const std::string out = dir + "/out.txt";
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + path + " > " + out).c_str()), 0);
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + path + " " + field_names + " > " + out).c_str()), 0);
   std::ifstream in(out);
   double joint = 0, keypoint_v = 0, camera_y = 0, crop_sum = 0;
   uint64_t seed = 0;

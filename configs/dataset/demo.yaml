@@ -1,0 +1,20 @@
+# A small paired dataset: 2,000 pairs in 8 shards (6 train, 1 val, 1 test), for the README's main
+# job and for CI. The schema and every key: docs/dataset.md.
+#   transteleop dataset generate --config configs/dataset/demo.yaml --out out/dataset/demo
+seed: 1
+num_shards: 8
+samples_per_shard: 250
+split:
+  fractions: {train: 0.75, val: 0.125, test: 0.125}
+max_attempts: 20
+deflate_level: 4
+
+robot:
+  model: builtin:shadow_e_right
+  mapping: ../robots/shadow_e_right.yaml   # relative to this file
+
+pose_sampler: {}   # defaults: all prototypes, noise and ranges of dataset/pose_sampler.h
+retarget: {}       # defaults of dataset/retargeter.h (reject_tip_error_mm: 15)
+sensor_noise: {enabled: true}
+human_crop: {}
+robot_crop: {}

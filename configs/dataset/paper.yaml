@@ -1,0 +1,22 @@
+# The paper-size paired dataset: 400,000 pairs (as TeachNet's, used by Transteleop) in 400 shards
+# of 1,000 pairs: 360 train, 20 val, 20 test shards. Spread it over a cluster with --shards
+# (docs/dataset.md has Slurm and GNU parallel examples); each shard is a pure function of this
+# file and its index.
+#   transteleop dataset generate --config configs/dataset/paper.yaml --out D --shards 0:100
+seed: 2020
+num_shards: 400
+samples_per_shard: 1000
+split:
+  fractions: {train: 0.9, val: 0.05, test: 0.05}
+max_attempts: 20
+deflate_level: 4
+
+robot:
+  model: builtin:shadow_e_right
+  mapping: ../robots/shadow_e_right.yaml   # relative to this file
+
+pose_sampler: {}
+retarget: {}
+sensor_noise: {enabled: true}
+human_crop: {}
+robot_crop: {}
