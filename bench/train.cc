@@ -6,6 +6,7 @@
 //   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
 //               [--no-bf16] [--no-torch]
 // Each configuration runs in its own child process so its peak RSS is its own.
+#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -114,6 +115,10 @@ std::vector<std::string> split(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Tuned malloc: keep large blocks (oneDNN's per-call GEMM packing buffers) in the heap instead of
+  // mmap/munmap per call, which costs a page fault per 4 KiB every step.
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   int batch = 32, steps = 5;
   std::vector<std::string> variants{"compact", "paper"};
   std::vector<int> thread_counts{1, 2};
@@ -143,7 +148,8 @@ int main(int argc, char** argv) {
   }
   // The PyTorch peer sits in the source tree; __FILE__ is this file's path at build time.
   std::string script = __FILE__;
-  script = script.substr(0, script.rfind("/bench/")) + "/tests/train/torch_reference.py";
+  const auto at = script.rfind("bench/train.cc");
+  script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/tests/train/torch_reference.py";
   std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up)\n",
               batch, steps);
   std::printf("%-8s %-7s %-5s %10s %10s %12s %11s %8s\n", "variant", "threads", "prec", "ours img/s",

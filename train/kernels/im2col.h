@@ -5,6 +5,7 @@
 // col2im is the adjoint: it adds every col entry back to the pixel it came from.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 
 namespace transteleop {
@@ -17,6 +18,16 @@ struct ConvGeometry {
   int64_t cols() const { return int64_t(out_height) * out_width; }
 };
 
+// Output columns ow whose input column ow*s - p + j lies inside [0, width): [lo, hi).
+inline void valid_range(int j, int stride, int pad, int width, int out_width, int* lo, int* hi) {
+  // ow*s - p + j >= 0  <=>  ow >= ceil((p - j) / s);  ow*s - p + j < width  <=>  ow < ceil((width + p - j) / s)
+  const int a = pad - j, b = width + pad - j;
+  *lo = a <= 0 ? 0 : (a + stride - 1) / stride;
+  *hi = b <= 0 ? 0 : (b + stride - 1) / stride;
+  if (*hi > out_width) *hi = out_width;
+  if (*lo > *hi) *lo = *hi;
+}
+
 template <typename T>
 void im2col(const ConvGeometry& g, const T* x, T* col, int64_t ld) {
   for (int c = 0; c < g.channels; ++c)
@@ -24,26 +35,23 @@ void im2col(const ConvGeometry& g, const T* x, T* col, int64_t ld) {
       for (int j = 0; j < g.kernel; ++j) {
         T* row = col + ((int64_t(c) * g.kernel + i) * g.kernel + j) * ld;
         const T* xc = x + int64_t(c) * g.height * g.width;
+        int lo, hi;
+        valid_range(j, g.stride, g.pad, g.width, g.out_width, &lo, &hi);
         for (int oh = 0; oh < g.out_height; ++oh) {
           const int h = oh * g.stride - g.pad + i;
           T* out = row + int64_t(oh) * g.out_width;
           if (h < 0 || h >= g.height) {
-            for (int ow = 0; ow < g.out_width; ++ow) out[ow] = T(0);
+            std::fill(out, out + g.out_width, T(0));
             continue;
           }
-          const T* xr = xc + int64_t(h) * g.width;
+          const T* xr = xc + int64_t(h) * g.width - g.pad + j;  // xr[ow * s] = x[h][ow*s - p + j]
+          std::fill(out, out + lo, T(0));
           if (g.stride == 1) {
-            const int w0 = j - g.pad;
-            for (int ow = 0; ow < g.out_width; ++ow) {
-              const int w = w0 + ow;
-              out[ow] = (w >= 0 && w < g.width) ? xr[w] : T(0);
-            }
+            std::copy(xr + lo, xr + hi, out + lo);
           } else {
-            for (int ow = 0; ow < g.out_width; ++ow) {
-              const int w = ow * g.stride - g.pad + j;
-              out[ow] = (w >= 0 && w < g.width) ? xr[w] : T(0);
-            }
+            for (int ow = lo; ow < hi; ++ow) out[ow] = xr[ow * g.stride];
           }
+          std::fill(out + hi, out + g.out_width, T(0));
         }
       }
 }
@@ -55,14 +63,17 @@ void col2im_add(const ConvGeometry& g, const T* col, int64_t ld, T* x) {
       for (int j = 0; j < g.kernel; ++j) {
         const T* row = col + ((int64_t(c) * g.kernel + i) * g.kernel + j) * ld;
         T* xc = x + int64_t(c) * g.height * g.width;
+        int lo, hi;
+        valid_range(j, g.stride, g.pad, g.width, g.out_width, &lo, &hi);
         for (int oh = 0; oh < g.out_height; ++oh) {
           const int h = oh * g.stride - g.pad + i;
           if (h < 0 || h >= g.height) continue;
           const T* in = row + int64_t(oh) * g.out_width;
-          T* xr = xc + int64_t(h) * g.width;
-          for (int ow = 0; ow < g.out_width; ++ow) {
-            const int w = ow * g.stride - g.pad + j;
-            if (w >= 0 && w < g.width) xr[w] += in[ow];
+          T* xr = xc + int64_t(h) * g.width - g.pad + j;
+          if (g.stride == 1) {
+            for (int ow = lo; ow < hi; ++ow) xr[ow] += in[ow];
+          } else {
+            for (int ow = lo; ow < hi; ++ow) xr[ow * g.stride] += in[ow];
           }
         }
       }
