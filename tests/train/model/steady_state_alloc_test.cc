@@ -1,0 +1,64 @@
+// A steady-state training step allocates nothing in our code: every tensor, cache and scratch
+// buffer reaches its size in the first step and is reused. Counted through the replaceable
+// global operator new (which std::vector and friends use); oneDNN's own malloc'ed packing
+// buffers are outside this count.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "train/losses/transteleop_loss.h"
+#include "train/model/transteleop_net.h"
+#include "train/optim/adam.h"
+
+namespace {
+std::atomic<long> g_news{0};  // test-only instrumentation of the global allocator
+}
+
+void* operator new(std::size_t n) {
+  ++g_news;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace transteleop {
+namespace {
+
+TEST(SteadyStateTest, TrainStepDoesNotAllocateAfterTheFirst) {
+  TransteleopConfig cfg;
+  TransteleopNet net(cfg);
+  Rng rng(1);
+  net.init(&rng);
+  ThreadPool pool(2);
+  ExecContext ctx(&pool);
+  Adam adam(net.params(), AdamOptions{});
+  const int N = 2;
+  Tensor x({N, 1, 96, 96}), target({N, 1, 96, 96}), alpha({N, 1, 96, 96}), tj({N, 22});
+  for (int64_t i = 0; i < x.size(); ++i) {
+    x[i] = float(rng.uniform(-1, 1));
+    target[i] = float(rng.uniform(-1, 1));
+    alpha[i] = float(rng.uniform(0, 1));
+  }
+  tj.fill(0.5f);
+  Tensor d_image, d_joints;
+  auto params = net.params();
+  auto step = [&] {
+    for (auto& p : params) p.grad->zero();
+    auto out = net.forward(ctx, x, &rng);
+    hand_loss({}, *out.image, *out.joints, target, alpha, tj, &d_image, &d_joints);
+    net.backward(ctx, d_image, d_joints);
+    adam.step(pool);
+  };
+  step();
+  step();
+  const long before = g_news.load();
+  step();
+  EXPECT_EQ(g_news.load() - before, 0) << "allocations in a steady-state step";
+  EXPECT_GT(before, 0);  // the counter works
+}
+
+}  // namespace
+}  // namespace transteleop
