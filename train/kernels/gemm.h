@@ -22,9 +22,9 @@ void gemm_reference(const GemmArgs& g, const T* a, const T* b, T* c);
 // oneDNN's JIT sgemm (measured faster than OpenBLAS 0.3.21 here: ~190 vs ~90 GFLOP/s per core).
 void gemm_fast(const GemmArgs& g, const float* a, const float* b, float* c);
 
-// bf16 inputs, fp32 accumulation and output: A and B are rounded to bf16 (round to nearest even)
-// into the caller's scratch, then multiplied by oneDNN's bf16 matmul. scratch_a/b need
-// m*k and k*n uint16 values.
+// bf16 inputs, fp32 accumulation and output: op(A) and op(B) are rounded to bf16 (round to
+// nearest even) into per-thread grow-only buffers, then multiplied by oneDNN's bf16 matmul
+// (primitives cached per thread and shape). alpha must be 1, beta 0 or 1.
 void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c);
 
 // Dispatch on the precision/path flags (double always takes the reference).
