@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <malloc.h>
 #include <limits>
 #include <mutex>
 
@@ -16,12 +17,20 @@
 namespace transteleop {
 namespace {
 
+// Process-wide settings, applied once, by the first renderer (see DepthRendererOptions):
 // llvmpipe reads LP_NUM_THREADS when OSMesa creates its one process-wide screen (at the first
-// context). This mirrors that once-per-process setting; it never overrides the user's variable.
-void configure_llvmpipe_threads_once(int threads) {
+// context); never overrides the user's variable. The malloc settings stop glibc from returning
+// llvmpipe's per-frame scratch (binning blocks, vertex buffers) to the kernel after every frame
+// and faulting it back in on the next (measured: ~40% of a small frame's time went to page faults).
+void configure_process_once(const DepthRendererOptions& options) {
   static std::once_flag once;
-  std::call_once(once, [threads] {
-    if (threads >= 0) setenv("LP_NUM_THREADS", std::to_string(threads).c_str(), /*overwrite=*/0);
+  std::call_once(once, [&options] {
+    if (options.llvmpipe_threads >= 0)
+      setenv("LP_NUM_THREADS", std::to_string(options.llvmpipe_threads).c_str(), /*overwrite=*/0);
+    if (options.keep_freed_memory) {
+      mallopt(M_TRIM_THRESHOLD, 256 << 20);
+      mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    }
   });
 }
 
@@ -30,28 +39,49 @@ void configure_llvmpipe_threads_once(int threads) {
 struct DepthRenderer::Impl {
   DepthRendererOptions options;
   OSMesaContext context = nullptr;
-  // OSMesa's "user buffer": it copies its colour buffer here only on glFlush/glFinish, which the
-  // renderer never calls (it reads with glReadPixels), but the buffer must exist and be large
-  // enough. (fb_height, fb_width) RGBA float. The framebuffer is always the whole sensor frame;
-  // windows are drawn through the scissor (see render_mm).
-  std::vector<float> host_buffer;
+  // OSMesa's own window-system buffer is a 1x1 dummy: OSMesa copies its colour buffer into it
+  // only on glFlush/glFinish, which the renderer never calls. Drawing goes to a framebuffer
+  // object of the sensor's size: a 32-bit float red colour renderbuffer (the camera z, metres)
+  // and a 32-bit float depth renderbuffer (visibility only), 8 bytes a pixel instead of the 20 of
+  // OSMesa's RGBA float buffer plus depth, and read back in its native format.
+  float dummy_buffer[4] = {0, 0, 0, 0};
+  GLuint framebuffer = 0, colour_buffer = 0, depth_buffer = 0;
   int fb_width = 0, fb_height = 0;
   std::string version, renderer;
-  // Scratch, reused across frames: camera-frame vertices (V, 3) metres, read-back (h, w) metres.
+  // Scratch, reused across frames: camera-frame vertices (V, 3) metres plus 2 floats of padding,
+  // read-back (h, w) metres, drawn triangles (3 T).
   std::vector<float> vertices_camera_m;
   std::vector<float> readback_m;
+  std::vector<GLuint> indices;
 
-  // Binds the context to a (height, width) framebuffer; OSMesa reallocates its GL buffers only
-  // when the size changes.
-  void make_current(int width, int height) {
-    if (width != fb_width || height != fb_height) {
-      fb_width = width;
-      fb_height = height;
-      host_buffer.assign(static_cast<size_t>(fb_width) * fb_height * 4, 0.0f);
+  void make_current() {
+    if (!OSMesaMakeCurrent(context, dummy_buffer, GL_FLOAT, 1, 1))
+      throw Error("DepthRenderer: OSMesaMakeCurrent failed for its 1x1 float RGBA buffer");
+  }
+
+  // (Re)allocates the framebuffer object for a (height, width) sensor; the context is current.
+  void ensure_framebuffer(int width, int height) {
+    if (framebuffer != 0 && width == fb_width && height == fb_height) return;
+    if (framebuffer == 0) {
+      glGenFramebuffers(1, &framebuffer);
+      glGenRenderbuffers(1, &colour_buffer);
+      glGenRenderbuffers(1, &depth_buffer);
     }
-    if (!OSMesaMakeCurrent(context, host_buffer.data(), GL_FLOAT, fb_width, fb_height))
-      throw Error(str("DepthRenderer: OSMesaMakeCurrent failed for a ", fb_width, "x", fb_height,
-                      " float RGBA buffer"));
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+    glBindRenderbuffer(GL_RENDERBUFFER, colour_buffer);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_R32F, width, height);
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_buffer);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_buffer);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_buffer);
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE)
+      throw Error(str("DepthRenderer: a ", width, "x", height, " R32F + DEPTH32F framebuffer is not "
+                      "complete (status 0x", std::hex, status, ") with '", version, "'"));
+    fb_width = width;
+    fb_height = height;
   }
 };
 
@@ -60,13 +90,13 @@ DepthRenderer::DepthRenderer(const DepthRendererOptions& options) : impl_(std::m
     throw Error(str("DepthRendererOptions: min_depth_m must be a finite value > 0 m, found ",
                     options.min_depth_m));
   impl_->options = options;
-  configure_llvmpipe_threads_once(options.llvmpipe_threads);
-  // 24-bit depth (OSMesa's gallium frontend maps any depthBits >= 24 to Z24X8), no stencil/accum.
-  impl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  configure_process_once(options);
+  // No depth, stencil or accumulation buffer of OSMesa's own: the framebuffer object has them.
+  impl_->context = OSMesaCreateContextExt(OSMESA_RGBA, 0, 0, 0, nullptr);
   if (!impl_->context)
-    throw Error("DepthRenderer: OSMesaCreateContextExt(OSMESA_RGBA, depth 24) failed; is Mesa's "
+    throw Error("DepthRenderer: OSMesaCreateContextExt(OSMESA_RGBA) failed; is Mesa's "
                 "libosmesa6 (gallium llvmpipe) installed?");
-  impl_->make_current(64, 64);
+  impl_->make_current();
   const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
   const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   impl_->version = version ? version : "";
@@ -110,6 +140,7 @@ DepthRenderer::DepthRenderer(const DepthRendererOptions& options) : impl_(std::m
 }
 
 DepthRenderer::~DepthRenderer() {
+  // Destroying the context frees its framebuffer objects with it.
   if (impl_ && impl_->context) OSMesaDestroyContext(impl_->context);
 }
 
@@ -166,7 +197,7 @@ void DepthRenderer::render_mm(const Camera& camera, const std::vector<MeshInstan
   size_t total_vertices = 0;
   for (const MeshInstance& instance : meshes)
     if (!instance.mesh->empty()) total_vertices += instance.mesh->vertices.size();
-  xyz.resize(3 * total_vertices);
+  xyz.resize(3 * total_vertices + 2);  // +2: the colour array starts 2 floats in (see below)
   double z_min = std::numeric_limits<double>::infinity(), z_max = -z_min;
   size_t offset = 0;
   for (size_t i = 0; i < meshes.size(); ++i) {
@@ -196,7 +227,8 @@ void DepthRenderer::render_mm(const Camera& camera, const std::vector<MeshInstan
   // attribute planes), so windows are bit-identical to the full frame, while llvmpipe bins,
   // shades and reads back only the 64x64 tiles the window touches.
   const int W = k.width_px, H = k.height_px;
-  impl_->make_current(W, H);
+  impl_->make_current();
+  impl_->ensure_framebuffer(W, H);
   glViewport(0, 0, W, H);
   glScissor(roi_px.x, H - roi_px.y - h, w, h);  // GL rows count from the bottom
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -221,22 +253,52 @@ void DepthRenderer::render_mm(const Camera& camera, const std::vector<MeshInstan
   glLoadMatrixd(P.data());  // Eigen is column-major, as GL expects
   glMatrixMode(GL_MODELVIEW);
 
-  // The same camera-frame array is the position and the colour: colour (R, G, B) = (X, Y, Z).
-  GLint base = 0;
+  // One draw for the whole scene: indices offset to each instance's first vertex in the shared
+  // array. Triangles whose three vertices lie in front of the near plane and whose projected
+  // bounds (plus a 1 px guard for rounding) miss the window are skipped: they cannot cover a pixel
+  // centre of the window, so the window's pixels are unchanged, and llvmpipe's per-triangle cost
+  // (the bulk of a frame) is only paid for triangles that can matter.
+  std::vector<GLuint>& indices = impl_->indices;
+  indices.clear();
+  const float u_lo = static_cast<float>(roi_px.x) - 1.5f, u_hi = static_cast<float>(roi_px.x + w) + 0.5f;
+  const float v_lo = static_cast<float>(roi_px.y) - 1.5f, v_hi = static_cast<float>(roi_px.y + h) + 0.5f;
+  const float fx = static_cast<float>(k.fx_px), fy = static_cast<float>(k.fy_px);
+  const float cx = static_cast<float>(k.cx_px), cy = static_cast<float>(k.cy_px);
+  const float near_f = static_cast<float>(near_m);
+  GLuint base = 0;
   for (const MeshInstance& instance : meshes) {
     if (instance.mesh->empty()) continue;
-    static_assert(sizeof(Eigen::Vector3i) == 3 * sizeof(GLuint));
-    // Indices are relative to this instance's first vertex in the shared array.
-    glVertexPointer(3, GL_FLOAT, 0, xyz.data() + 3 * static_cast<size_t>(base));
-    glColorPointer(3, GL_FLOAT, 0, xyz.data() + 3 * static_cast<size_t>(base));
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * instance.mesh->triangles.size()),
-                   GL_UNSIGNED_INT, instance.mesh->triangles.data());
-    base += static_cast<GLint>(instance.mesh->vertices.size());
+    for (const Eigen::Vector3i& tri : instance.mesh->triangles) {
+      const float* p[3] = {&xyz[3 * (base + tri[0])], &xyz[3 * (base + tri[1])], &xyz[3 * (base + tri[2])]};
+      if (p[0][2] > near_f && p[1][2] > near_f && p[2][2] > near_f) {
+        float u_min = 1e30f, u_max = -1e30f, v_min = 1e30f, v_max = -1e30f;
+        for (const float* q : p) {
+          const float u = fx * q[0] / q[2] + cx, v = fy * q[1] / q[2] + cy;
+          u_min = std::min(u_min, u);
+          u_max = std::max(u_max, u);
+          v_min = std::min(v_min, v);
+          v_max = std::max(v_max, v);
+        }
+        if (u_max < u_lo || u_min > u_hi || v_max < v_lo || v_min > v_hi) continue;
+      }
+      indices.push_back(base + static_cast<GLuint>(tri[0]));
+      indices.push_back(base + static_cast<GLuint>(tri[1]));
+      indices.push_back(base + static_cast<GLuint>(tri[2]));
+    }
+    base += static_cast<GLuint>(instance.mesh->vertices.size());
+  }
+  if (!indices.empty()) {
+    // Position of vertex i = (X, Y, Z)_i; colour of vertex i = (Z_i, X_i+1, Y_i+1): the colour
+    // array starts at the first Z with the same stride, so red (the one channel stored) is Z.
+    glVertexPointer(3, GL_FLOAT, 3 * sizeof(float), xyz.data());
+    glColorPointer(3, GL_FLOAT, 3 * sizeof(float), xyz.data() + 2);
+    glDrawRangeElements(GL_TRIANGLES, 0, base - 1, static_cast<GLsizei>(indices.size()),
+                        GL_UNSIGNED_INT, indices.data());
   }
 
-  // Read the blue channel (camera z, metres), bottom-up, into (h, w); flip and scale to mm.
+  // Read the red channel (camera z, metres), bottom-up, into (h, w); flip and scale to mm.
   impl_->readback_m.resize(static_cast<size_t>(w) * h);
-  glReadPixels(roi_px.x, H - roi_px.y - h, w, h, GL_BLUE, GL_FLOAT, impl_->readback_m.data());
+  glReadPixels(roi_px.x, H - roi_px.y - h, w, h, GL_RED, GL_FLOAT, impl_->readback_m.data());
   const GLenum error = glGetError();
   if (error != GL_NO_ERROR)
     throw Error(str("DepthRenderer: GL error 0x", std::hex, error, " while rendering a ", std::dec,

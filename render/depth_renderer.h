@@ -5,12 +5,12 @@
 // millimetres of the nearest surface hit by the ray through the pixel's centre (OpenCV pixel
 // convention, see camera.h); 0 where no surface is hit (background).
 //
-// How depth stays exact: the depth buffer (24-bit, the most OSMesa offers) only decides which
-// surface is nearest. The value itself is drawn as a vertex colour into a 32-bit float colour
-// buffer: every vertex carries its own camera z, and the rasterizer's perspective-correct
+// How depth stays exact: the GL depth buffer (32-bit float, in a framebuffer object) only decides
+// which surface is nearest. The value itself is drawn as a vertex colour into a 32-bit float red
+// colour buffer: every vertex carries its own camera z, and the rasterizer's perspective-correct
 // interpolation reproduces z exactly on a planar triangle (z is affine on the triangle in camera
-// space). So the depth is float-precise (about 1e-4 mm at 1 m), with no linearization of the
-// depth buffer. Near and far planes are chosen per scene from the vertices' depth range.
+// space). So the depth is float-precise (about 1e-4 mm at 1 m, tested), with no linearization of
+// a depth buffer. Near and far planes are chosen per scene from the vertices' depth range.
 //
 // Windows (ROI): render_mm() can draw only a sub-rectangle of the sensor image. The GL framebuffer
 // and projection stay those of the whole frame and the scissor cuts the window out, so the
@@ -32,12 +32,17 @@ namespace transteleop {
 struct DepthRendererOptions {
   // llvmpipe's rasterizer threads (the LP_NUM_THREADS environment variable). llvmpipe reads it once
   // per process, when the first OSMesa context is created, so this only takes effect for the first
-  // DepthRenderer of the process and only if LP_NUM_THREADS is not already set; later renderers
-  // share whatever the first one configured. 0 rasterizes in the calling thread, which is the
+  // DepthRenderer of the process (before any other OSMesa use) and only if LP_NUM_THREADS is not
+  // already set; later renderers share whatever the first one configured. 0 rasterizes in the calling thread, which is the
   // fastest for the small images here and the right setting for one renderer per worker thread
   // (llvmpipe's own threads would otherwise compete with the workers for the cores). -1 leaves
   // llvmpipe's default (one thread per core).
   int llvmpipe_threads = 0;
+  // Also process-wide and applied once with the above: glibc's malloc keeps up to 256 MiB of freed
+  // memory (M_TRIM_THRESHOLD) and serves blocks below 64 MiB from the heap (M_MMAP_THRESHOLD), so
+  // llvmpipe's per-frame scratch is reused instead of being unmapped and page-faulted back in
+  // every frame (a ~40% saving on small frames here). false leaves malloc alone.
+  bool keep_freed_memory = true;
   // Nothing nearer than this is drawn (GL near plane, metres); triangles crossing it are clipped.
   double min_depth_m = 0.01;
 };
