@@ -20,6 +20,25 @@ Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& a, double angle_rad) {
   return R;
 }
 
+// R <- R * Rot(a, angle). For a = +-e_k (the usual URDF axis) only two columns change: with
+// (i, j, k) cyclic, Rot(e_k, phi) maps e_i -> c e_i + s e_j and e_j -> -s e_i + c e_j, so
+// column i becomes c R_i + s R_j and column j becomes -s R_i + c R_j (s = sin(phi), and
+// phi = -angle for -e_k). Other axes take the full product with Rodrigues' matrix.
+void rotate_about_axis(const Eigen::Vector3d& a, double angle_rad, Eigen::Matrix3d* R) {
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    if (a[i] != 0.0 || a[j] != 0.0 || std::abs(a[k]) != 1.0) continue;
+    const double c = std::cos(angle_rad);
+    const double s = a[k] * std::sin(angle_rad);
+    const Eigen::Vector3d Ri = R->col(i);
+    const Eigen::Vector3d Rj = R->col(j);
+    R->col(i) = c * Ri + s * Rj;
+    R->col(j) = c * Rj - s * Ri;
+    return;
+  }
+  *R = *R * axis_rotation(a, angle_rad);
+}
+
 void check_poses(const RobotModel& model, const LinkPoses& T_root_link, int link) {
   TT_CHECK(static_cast<int>(T_root_link.size()) == model.num_links(), "link poses for ",
            T_root_link.size(), " links, model has ", model.num_links());
@@ -58,16 +77,22 @@ void forward_kinematics(const RobotModel& model, const Eigen::Ref<const Eigen::V
   LinkPoses& T = *T_root_link;
   T[0].setIdentity();
   for (const RobotJoint& joint : model.joints()) {
-    // T_root_joint = T_root_parent * T_parent_joint, then the joint's own motion.
+    // T_root_joint = T_root_parent * T_parent_joint:  R = R_p R_o,  t = t_p + R_p t_o.
+    const Eigen::Isometry3d& T_root_parent = T[joint.parent_link];
     Eigen::Isometry3d& T_root_child = T[joint.child_link];
-    T_root_child = T[joint.parent_link] * joint.T_parent_joint;
-    if (joint.type == JointType::kFixed) continue;
-    const double value = joint.multiplier * q[joint.dof] + joint.offset;
-    if (joint.type == JointType::kPrismatic) {
-      T_root_child.translation() += T_root_child.linear() * (value * joint.axis);
-    } else {
-      T_root_child.linear() = T_root_child.linear() * axis_rotation(joint.axis, value);
+    T_root_child.translation() =
+        T_root_parent.translation() + T_root_parent.linear() * joint.T_parent_joint.translation();
+    Eigen::Matrix3d R = T_root_parent.linear() * joint.T_parent_joint.linear();
+    if (joint.type != JointType::kFixed) {
+      // Then the joint's own motion M(v).
+      const double value = joint.multiplier * q[joint.dof] + joint.offset;
+      if (joint.type == JointType::kPrismatic) {
+        T_root_child.translation() += R * (value * joint.axis);
+      } else {
+        rotate_about_axis(joint.axis, value, &R);
+      }
     }
+    T_root_child.linear() = R;
   }
 }
 

@@ -19,6 +19,8 @@ using testing_support::random_configuration;
 using Eigen::AngleAxisd;
 using Eigen::Vector3d;
 
+double max_jacobian_error(const RobotModel& m, int trials, unsigned seed);
+
 Eigen::Matrix3d Rz(double a) { return AngleAxisd(a, Vector3d::UnitZ()).toRotationMatrix(); }
 Eigen::Matrix3d Ry(double a) { return AngleAxisd(a, Vector3d::UnitY()).toRotationMatrix(); }
 Eigen::Matrix3d Rx(double a) { return AngleAxisd(a, Vector3d::UnitX()).toRotationMatrix(); }
@@ -69,6 +71,42 @@ TEST(Kinematics, TinyRobotMatchesClosedFormPoses) {
     EXPECT_EQ(T[0].translation(), Vector3d::Zero());
     EXPECT_EQ(T[0].linear(), Eigen::Matrix3d::Identity());
   }
+}
+
+TEST(Kinematics, ObliqueAxesMatchAngleAxisComposition) {
+  // Axes off the coordinate axes take the general (Rodrigues) path; the expected poses are
+  // composed with Eigen's AngleAxis, an independent implementation of the rotation.
+  const Vector3d a1 = Vector3d(1, 2, 2) / 3.0, a2 = Vector3d(0, 1, 1).normalized();
+  const Vector3d a3 = Vector3d(-1, 0, 1).normalized();
+  const std::string urdf = R"(<robot name="oblique"><link name="l0"/><link name="l1"/>
+    <link name="l2"/><link name="l3"/>
+    <joint name="r1" type="revolute"><parent link="l0"/><child link="l1"/>
+      <origin xyz="0.1 0 0" rpy="0.3 -0.2 0.1"/><axis xyz="1 2 2"/>
+      <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+    <joint name="p2" type="prismatic"><parent link="l1"/><child link="l2"/>
+      <origin xyz="0 0.1 0"/><axis xyz="0 1 1"/>
+      <limit lower="-0.2" upper="0.2" effort="1" velocity="1"/></joint>
+    <joint name="r3" type="continuous"><parent link="l2"/><child link="l3"/>
+      <origin xyz="0 0 0.1" rpy="0 0.5 0"/><axis xyz="-1 0 1"/></joint></robot>)";
+  const RobotModel m = load_urdf_string(urdf, "", "oblique.urdf");
+  std::mt19937 rng(5);
+  LinkPoses T;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd q = random_configuration(m.lower_limits(), m.upper_limits(), &rng);
+    forward_kinematics(m, q, &T);
+    Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
+    E.translate(Vector3d(0.1, 0, 0));
+    E.rotate(Rz(0.1) * Ry(-0.2) * Rx(0.3));
+    E.rotate(AngleAxisd(q[0], a1));
+    E.translate(Vector3d(0, 0.1, 0));
+    E.translate(q[1] * a2);
+    E.translate(Vector3d(0, 0, 0.1));
+    E.rotate(Ry(0.5));
+    E.rotate(AngleAxisd(q[2], a3));
+    EXPECT_LT((T[3].translation() - E.translation()).norm(), 1e-12);
+    EXPECT_LT((T[3].linear() - E.linear()).norm(), 1e-12);
+  }
+  EXPECT_LT(max_jacobian_error(m, 20, 6), 1e-8);
 }
 
 TEST(Kinematics, ForwardKinematicsReusesTheCallersBuffer) {
