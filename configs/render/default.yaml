@@ -2,7 +2,7 @@
 # The built-in defaults, spelled out (render/render_config.h). Angles in rad, lengths in m/mm/px
 # as the key names say. Unknown keys are rejected with the closest valid key.
 forearm_camera:            # the camera holder on the operator's forearm (render/camera.h)
-  target_wrist_m: [0.0, -0.01, -0.07]
+  target_wrist_m: [0.0, 0.01, 0.07]
   distance_m: 0.35
   elevation_rad: 1.0472
   azimuth_rad: 0.0

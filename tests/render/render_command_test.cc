@@ -14,12 +14,12 @@
 namespace transteleop {
 namespace {
 
-struct Run {
+struct CliRun {
   int exit_code;
   std::string output;  // stdout + stderr
 };
 
-Run run_cli(const std::string& args) {
+CliRun run_cli(const std::string& args) {
   const std::string cmd = std::string(TT_CLI_BINARY) + " " + args + " 2>&1";
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
   std::string out;
@@ -38,7 +38,7 @@ std::string temp_dir(const std::string& name) {
 
 TEST(RenderCommand, RobotFrameAndCropAreWritten) {
   const std::string out = temp_dir("robot");
-  const Run r = run_cli("render --hand robot --joints rh_FFJ3=0.8,rh_FFJ2=0.8 --out " + out);
+  const CliRun r = run_cli("render --hand robot --joints rh_FFJ3=0.8,rh_FFJ2=0.8 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat1f full = read_depth_png_mm(out + "/robot_depth.png");
   EXPECT_EQ(full.cols, 640);
@@ -74,7 +74,7 @@ TEST(RenderCommand, HumanFrameWithNoiseIsSeeded) {
 }
 
 TEST(RenderCommand, BadInputGivesClearErrors) {
-  Run r = run_cli("render --hand robot --joints rh_FFJ33=0.1 --out " + temp_dir("bad"));
+  CliRun r = run_cli("render --hand robot --joints rh_FFJ33=0.1 --out " + temp_dir("bad"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("rh_FFJ3"), std::string::npos) << r.output;  // closest valid name
   r = run_cli("render --hand robot --strict --joints rh_FFJ3=3.0 --out " + temp_dir("bad"));
