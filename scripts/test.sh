@@ -11,5 +11,7 @@ scripts/setup.sh
 (cd build && ctest --output-on-failure -j2)
 if ((asan)); then
   scripts/setup.sh --asan
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j2)
+  # The PyTorch whole-network check runs once, in the Release build above (it is slow and
+  # exercises no code the other tests under ASan do not).
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j2 -E TransteleopTorchTest)
 fi
