@@ -59,6 +59,43 @@ TEST(ShadowBuiltin, AgreesWithTheRealUrdfOnKeypointsForRandomJoints) {
   EXPECT_LT(worst_m, 0.5e-3) << "worst at " << worst_link;
 }
 
+// Bounding box of a link's visuals in its own frame (T_link_visual applied), m.
+Eigen::AlignedBox3f link_box(const RobotModel& m, const std::string& link) {
+  Eigen::AlignedBox3f box;
+  for (const LinkVisual& v : m.link(m.link_index(link)).visuals) {
+    for (const Eigen::Vector3f& p : v.mesh->vertices) box.extend(v.T_link_visual.cast<float>() * p);
+  }
+  return box;
+}
+
+TEST(ShadowBuiltin, RealMeshesSitInTheLinkFramesWhereTheBuiltinGeometryIs) {
+  // The real URDF with its COLLADA meshes (mm, scaled by 0.001; five Z_UP): every link's meshes
+  // in its link frame must overlap the built-in stand-in of that link. A rotated Z_UP mesh
+  // (palm, forearm, distal phalanges) or a missing scale would put them far apart.
+  ASSERT_TRUE(testing_support::shadow_urdf_present());
+  const RobotModel real = load_robot_model(testing_support::shadow_urdf_path());
+  const RobotModel builtin = load_robot_model(kShadowBuiltinSpec);
+  int compared = 0;
+  for (const RobotLink& l : real.links()) {
+    if (l.visuals.empty()) continue;
+    SCOPED_TRACE(l.name);
+    for (const LinkVisual& v : l.visuals) EXPECT_GT(v.mesh->vertices.size(), 0u);
+    const Eigen::AlignedBox3f r = link_box(real, l.name);
+    if (r.sizes().maxCoeff() < 0.002f) continue;  // the URDF's 1 mm placeholder boxes
+    ASSERT_GE(builtin.find_link(l.name), 0);
+    const Eigen::AlignedBox3f b = link_box(builtin, l.name);
+    EXPECT_LT((r.center() - b.center()).norm(), 0.015f)
+        << "real " << r.center().transpose() << " built-in " << b.center().transpose();
+    for (int k = 0; k < 3; ++k) {
+      const float ratio = b.sizes()[k] / r.sizes()[k];
+      EXPECT_GT(ratio, 0.5f) << "axis " << k << " real " << r.sizes().transpose();
+      EXPECT_LT(ratio, 1.6f) << "axis " << k << " real " << r.sizes().transpose();
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, 23);  // forearm, wrist, palm, 4 x 4 finger links, lf metacarpal, 3 thumb
+}
+
 TEST(ShadowBuiltin, ZeroPoseMatchesTheReference) {
   // REFERENCE.md section 7 (forearm frame): palm (0, -0.010, 0.247), fftip (0.033, -0.010, 0.438).
   const RobotModel m = load_robot_model(kShadowBuiltinSpec);
@@ -134,13 +171,7 @@ TEST(ShadowBuiltin, KeypointsAndGeometry) {
   for (const std::string& k : keypoints) EXPECT_GE(m.find_link(k), 0) << k;
   for (const std::string& k : shadow_fingertip_link_names()) EXPECT_GE(m.find_link(k), 0) << k;
   // Own geometry, sized like the real links (m, link frames): the palm block and a proximal.
-  const auto box_of = [&](const std::string& link) {
-    Eigen::AlignedBox3f box;
-    for (const LinkVisual& v : m.link(m.link_index(link)).visuals) {
-      for (const Eigen::Vector3f& p : v.mesh->vertices) box.extend(v.T_link_visual.cast<float>() * p);
-    }
-    return box;
-  };
+  const auto box_of = [&](const std::string& link) { return link_box(m, link); };
   const Eigen::Vector3f palm = box_of("rh_palm").sizes();
   EXPECT_NEAR(palm.x(), 0.084f, 0.015f);
   EXPECT_NEAR(palm.y(), 0.022f, 0.008f);
