@@ -2,8 +2,10 @@
 // random joints, frontal camera, keypoint crop) and human-hand frames (WebXR hand, seeded random
 // poses, forearm SR300 camera, sensor noise, hand crop), one DepthRenderer per thread, at 1 and 2
 // threads, full-frame renders against window renders (only the region the crop can read).
-//   bench_render [runs=5] [pairs_per_thread=200]
-// Prints the median over the runs. llvmpipe's own rasterizer threads: set LP_NUM_THREADS in the
+//   bench_render [runs=5] [pairs_per_thread=200] [robot_primitive_segments=24] [cull_back_faces=1]
+// Prints the median over the runs of the wall-clock rate and of the thread CPU time per frame (the
+// work itself, which on a loaded machine the wall clock does not show; with LP_NUM_THREADS=0 all
+// rasterization runs on the calling thread, so its CPU time is the whole cost). llvmpipe's own rasterizer threads: set LP_NUM_THREADS in the
 // environment to override the renderer's default (0: rasterize in the calling thread).
 //
 // Window renders and full-frame renders give bit-identical crops (checked below on every frame of
@@ -17,6 +19,7 @@
 #include <cstring>
 #include <random>
 #include <thread>
+#include <time.h>
 #include <vector>
 
 #include "render/camera.h"
@@ -33,22 +36,41 @@ using namespace transteleop;
 
 namespace {
 
+RobotLoadOptions robot_options(int segments) {
+  RobotLoadOptions options;
+  options.primitive_segments = segments;
+  return options;
+}
+
 struct Models {
-  RobotModel robot = load_robot_model("builtin:shadow_e_right");
+  explicit Models(int segments) : robot(load_robot_model("builtin:shadow_e_right", robot_options(segments))) {
+    for (const std::string& name : shadow_keypoint_link_names())
+      keypoint_links.push_back(robot.link_index(name));
+  }
+  RobotModel robot;
   HumanHandModel hand = HumanHandModel::load(default_human_hand_path(HandSide::kRight), HandSide::kRight);
   std::vector<int> keypoint_links;
   Camera robot_camera = frontal_robot_camera();
   SensorNoiseOptions noise;
   HandCropOptions hand_crop;
   KeypointCropOptions keypoint_crop;
-  Models() {
-    for (const std::string& name : shadow_keypoint_link_names())
-      keypoint_links.push_back(robot.link_index(name));
-  }
 };
+
+double thread_cpu_s() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+DepthRendererOptions renderer_options(bool cull) {
+  DepthRendererOptions options;
+  options.cull_back_faces = cull;
+  return options;
+}
 
 // One worker's reusable state: its renderer and buffers.
 struct Worker {
+  explicit Worker(bool cull) : renderer(renderer_options(cull)) {}
   DepthRenderer renderer;
   LinkPoses T_root_link;
   std::vector<MeshInstance> robot_instances;
@@ -142,23 +164,33 @@ double median(std::vector<double> v) {
 
 enum class Kind { kRobot, kHuman, kPair };
 
-// Frames per second of `threads` workers each doing `per_thread` frames of `kind`.
-double run(const Models& m, std::vector<Worker>* workers, int threads, int per_thread, Kind kind,
-           bool windowed, uint64_t seed) {
+struct Rate {
+  double per_s = 0.0;        // wall clock, all threads together
+  double cpu_ms_each = 0.0;  // thread CPU time per frame (or pair)
+};
+
+// `threads` workers each doing `per_thread` frames of `kind`.
+Rate run(const Models& m, std::vector<Worker>* workers, int threads, int per_thread, Kind kind,
+         bool windowed, uint64_t seed) {
+  std::vector<double> cpu_s(threads, 0.0);
   auto body = [&](int t) {
     Worker& w = (*workers)[t];
     std::mt19937_64 rng(seed + 1000 * t);
+    const double start = thread_cpu_s();
     for (int i = 0; i < per_thread; ++i) {
       if (kind != Kind::kHuman) robot_frame(m, &w, random_q(m.robot, &rng), windowed);
       if (kind != Kind::kRobot) human_frame(m, &w, random_pose(&rng), rng(), windowed);
     }
+    cpu_s[t] = thread_cpu_s() - start;
   };
   const auto start = std::chrono::steady_clock::now();
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(body, t);
   for (std::thread& th : pool) th.join();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return threads * per_thread / seconds;
+  double cpu_total = 0.0;
+  for (double c : cpu_s) cpu_total += c;
+  return {threads * per_thread / seconds, 1e3 * cpu_total / (threads * per_thread)};
 }
 
 }  // namespace
@@ -166,9 +198,13 @@ double run(const Models& m, std::vector<Worker>* workers, int threads, int per_t
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
   const int per_thread = argc > 2 ? std::max(1, std::atoi(argv[2])) : 200;
+  const int segments = argc > 3 ? std::max(3, std::atoi(argv[3])) : 24;
+  const bool cull = argc > 4 ? std::atoi(argv[4]) != 0 : true;
   try {
-    const Models m;
-    std::vector<Worker> workers(2);
+    const Models m(segments);
+    std::vector<Worker> workers;
+    workers.emplace_back(cull);
+    workers.emplace_back(cull);
     size_t robot_triangles = 0;
     {
       LinkPoses T;
@@ -180,8 +216,11 @@ int main(int argc, char** argv) {
     std::printf("bench_render: %s / %s, LP_NUM_THREADS=%s, hardware threads %u\n",
                 workers[0].renderer.gl_version().c_str(), workers[0].renderer.gl_renderer().c_str(),
                 lp ? lp : "(unset)", std::thread::hardware_concurrency());
-    std::printf("robot: %zu triangles (built-in Shadow hand), human: %zu triangles (WebXR hand)\n",
-                robot_triangles, m.hand.bind_mesh().triangles.size());
+    std::printf("robot: %zu triangles (built-in Shadow hand, primitive_segments %d), human: %zu "
+                "triangles (WebXR hand), back-face culling %s\n", robot_triangles, segments,
+                m.hand.bind_mesh().triangles.size(), cull ? "on" : "off");
+    double load[3] = {0, 0, 0};
+    if (getloadavg(load, 3) > 0) std::printf("load average at start: %.2f\n", load[0]);
 
     // Equivalence check: window renders crop exactly like full frames.
     {
@@ -210,22 +249,67 @@ int main(int argc, char** argv) {
                   human_window_px / 50, 640 * 480);
       if (identical != total) std::printf("WARNING: window crops differ from full-frame crops\n");
     }
+    if (cull) {
+      // Culling against no culling on the same frames: silhouette (foreground mask) and values.
+      Worker plain(false);
+      std::mt19937_64 rng(98);
+      int mask_differences = 0, value_differences = 0;
+      double max_diff_mm = 0.0;
+      for (int i = 0; i < 50; ++i) {
+        const Eigen::VectorXd q = random_q(m.robot, &rng);
+        const HandPose pose = random_pose(&rng);
+        for (int which = 0; which < 2; ++which) {
+          cv::Mat1f a, b;
+          if (which == 0) {
+            robot_frame(m, &plain, q, false);
+            a = plain.depth_mm.clone();
+            robot_frame(m, &workers[0], q, false);
+            b = workers[0].depth_mm;
+          } else {
+            const Camera camera = forearm_human_camera(pose.T_world_wrist);
+            pose_human_hand(m.hand, pose, &plain.posed);
+            a = plain.renderer.render_mm(camera, {{&plain.posed.mesh, Eigen::Isometry3f::Identity()}});
+            b = workers[0].renderer.render_mm(camera, {{&plain.posed.mesh, Eigen::Isometry3f::Identity()}});
+          }
+          mask_differences += cv::countNonZero((a > 0) != (b > 0));
+          value_differences += cv::countNonZero(a != b);
+          double d = 0.0;
+          cv::minMaxLoc(cv::abs(a - b), nullptr, &d, nullptr, nullptr, (a > 0) & (b > 0));
+          max_diff_mm = std::max(max_diff_mm, d);
+        }
+      }
+      std::printf("culled vs plain renders (100 full frames): %d silhouette px differ, %d px differ in "
+                  "value, max |diff| on common pixels %.4f mm\n", mask_differences, value_differences,
+                  max_diff_mm);
+    }
 
-    std::printf("median of %d runs, %d frames per thread per run (frames/s):\n", runs, per_thread);
-    std::printf("%-8s %-7s %12s %12s %12s\n", "render", "threads", "robot", "human+noise", "pairs");
+    std::printf("median of %d runs, %d frames per thread per run; wall-clock frames/s | thread CPU "
+                "ms per frame:\n", runs, per_thread);
+    std::printf("%-7s %-7s %20s %20s %20s\n", "render", "threads", "robot", "human+noise", "pair");
+    double pair_cpu_ms_window = 0.0;
     for (bool windowed : {false, true}) {
       for (int threads : {1, 2}) {
-        std::vector<double> robot, human, pairs;
+        std::vector<double> robot, human, pairs, robot_cpu, human_cpu, pair_cpu;
         for (int r = 0; r < runs; ++r) {
           const int n = windowed ? per_thread : std::max(1, per_thread / 4);
-          robot.push_back(run(m, &workers, threads, n, Kind::kRobot, windowed, 17 + r));
-          human.push_back(run(m, &workers, threads, n, Kind::kHuman, windowed, 23 + r));
-          pairs.push_back(run(m, &workers, threads, n, Kind::kPair, windowed, 31 + r));
+          const Rate a = run(m, &workers, threads, n, Kind::kRobot, windowed, 17 + r);
+          const Rate b = run(m, &workers, threads, n, Kind::kHuman, windowed, 23 + r);
+          const Rate c = run(m, &workers, threads, n, Kind::kPair, windowed, 31 + r);
+          robot.push_back(a.per_s);
+          robot_cpu.push_back(a.cpu_ms_each);
+          human.push_back(b.per_s);
+          human_cpu.push_back(b.cpu_ms_each);
+          pairs.push_back(c.per_s);
+          pair_cpu.push_back(c.cpu_ms_each);
         }
-        std::printf("%-8s %-7d %12.0f %12.0f %12.0f\n", windowed ? "window" : "full", threads,
-                    median(robot), median(human), median(pairs));
+        std::printf("%-7s %-7d %9.0f | %6.3f ms %9.0f | %6.3f ms %9.0f | %6.3f ms\n",
+                    windowed ? "window" : "full", threads, median(robot), median(robot_cpu),
+                    median(human), median(human_cpu), median(pairs), median(pair_cpu));
+        if (windowed && threads == 2) pair_cpu_ms_window = median(pair_cpu);
       }
     }
+    std::printf("window pairs on 2 otherwise idle cores (2 x 1000 / CPU ms per pair): ~%.0f pairs/s\n",
+                2000.0 / pair_cpu_ms_window);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_render: %s\n", e.what());
     return 1;

@@ -116,7 +116,15 @@ DepthRenderer::DepthRenderer(const DepthRendererOptions& options) : impl_(std::m
   glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE);
   glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE);
   glDisable(GL_LIGHTING);
-  glDisable(GL_CULL_FACE);
+  if (options.cull_back_faces) {
+    // The projection keeps the on-screen orientation (y is flipped twice: by the OpenCV frame's
+    // y-down axis and by GL's bottom-up rows), so counter-clockwise from outside is GL_CCW.
+    glEnable(GL_CULL_FACE);
+    glFrontFace(GL_CCW);
+    glCullFace(GL_BACK);
+  } else {
+    glDisable(GL_CULL_FACE);
+  }
   glDisable(GL_BLEND);
   glDisable(GL_DITHER);
   glShadeModel(GL_SMOOTH);

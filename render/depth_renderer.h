@@ -45,6 +45,16 @@ struct DepthRendererOptions {
   bool keep_freed_memory = true;
   // Nothing nearer than this is drawn (GL near plane, metres); triangles crossing it are clipped.
   double min_depth_m = 0.01;
+  // Skip triangles facing away from the camera (counter-clockwise seen from outside = front, the
+  // mesh.h convention). For closed, consistently wound meshes seen from outside, a back face is
+  // never nearer than the front face along a ray, so the image keeps the same silhouette and the
+  // same values, except at silhouette pixels where a front and a back face meet edge-on and both
+  // cover the pixel centre: the plain render may keep the back face there, nearer by float
+  // rounding only (< 0.01 mm, tested on closed primitives; bench_render measures it on the
+  // built-in Shadow hand and the WebXR hand). llvmpipe's per-triangle cost, the bulk of a frame,
+  // roughly halves. Off by default: an open or inconsistently wound mesh (a hole at the wrist
+  // seen from inside, a flipped triangle) would show what is behind it.
+  bool cull_back_faces = false;
 };
 
 class DepthRenderer {

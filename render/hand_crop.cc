@@ -129,63 +129,78 @@ void crop_hand(const cv::Mat& depth_in, cv::Point origin_px, const HandCropOptio
   result->keypoints_crop_px.clear();
   result->geometry.output_size_px = o.output_size_px;
 
-  // Region growing from the nearest unvisited reading; labels mark every blob tried.
-  scratch.label.create(rows, cols);
-  scratch.label.setTo(0);
+  // Region growing from the nearest unvisited reading. The label image is padded by one pixel
+  // on every side, so the 8 neighbours of any image pixel are at fixed index offsets with no
+  // bounds checks: label -1 = padding or no valid reading, 0 = valid and not yet in a blob,
+  // k > 0 = in the k-th blob tried. depth_p is the depth at the same padded index.
+  const int pcols = cols + 2;
+  scratch.label.create(rows + 2, pcols);
+  scratch.label.setTo(-1);
+  scratch.padded_depth.resize(static_cast<size_t>(rows + 2) * pcols);
+  int* lab = scratch.label.ptr<int>(0);
+  float* depth_p = scratch.padded_depth.data();
+  bool any_valid = false;
+  for (int r = 0; r < rows; ++r) {
+    const float* row = depth.ptr<float>(r);
+    const int base = (r + 1) * pcols + 1;
+    for (int c = 0; c < cols; ++c) {
+      depth_p[base + c] = row[c];
+      if (valid(row[c])) {
+        lab[base + c] = 0;
+        any_valid = true;
+      }
+    }
+  }
+  const int offsets[8] = {-pcols - 1, -pcols, -pcols + 1, -1, 1, pcols - 1, pcols, pcols + 1};
   std::vector<int>& queue = scratch.queue;
   int label = 0, largest_rejected = 0;
-  bool any_valid = false;
-  for (int attempt = 0; attempt < o.max_seeds; ++attempt) {
+  const int total = (rows + 2) * pcols;
+  for (int attempt = 0; any_valid && attempt < o.max_seeds; ++attempt) {
     float nearest = std::numeric_limits<float>::infinity();
     int seed = -1;
-    for (int r = 0; r < rows; ++r) {
-      const float* row = depth.ptr<float>(r);
-      const int* lab = scratch.label.ptr<int>(r);
-      for (int c = 0; c < cols; ++c)
-        if (valid(row[c]) && lab[c] == 0 && row[c] < nearest) {
-          nearest = row[c];
-          seed = r * cols + c;
-        }
-    }
+    for (int i = 0; i < total; ++i)  // raster order: ties go to the first, as in any window
+      if (lab[i] == 0 && depth_p[i] < nearest) {
+        nearest = depth_p[i];
+        seed = i;
+      }
     if (seed < 0) break;
-    any_valid = true;
     ++label;
     const float limit = nearest + static_cast<float>(o.segment_extent_mm);
     const float gap = static_cast<float>(o.segment_gap_mm);
     queue.clear();
     queue.push_back(seed);
-    scratch.label(seed / cols, seed % cols) = label;
+    lab[seed] = label;
     double sum_mm = 0.0;
-    int x_min = cols, x_max = -1, y_min = rows, y_max = -1;
     for (size_t head = 0; head < queue.size(); ++head) {
-      const int r = queue[head] / cols, c = queue[head] % cols;
-      const float d = depth(r, c);
+      const int i = queue[head];
+      const float d = depth_p[i];
       sum_mm += d;
-      x_min = std::min(x_min, c);
-      x_max = std::max(x_max, c);
-      y_min = std::min(y_min, r);
-      y_max = std::max(y_max, r);
-      for (int dr = -1; dr <= 1; ++dr)
-        for (int dc = -1; dc <= 1; ++dc) {
-          const int rr = r + dr, cc = c + dc;
-          if ((dr == 0 && dc == 0) || rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
-          int& lab = scratch.label(rr, cc);
-          if (lab != 0) continue;
-          const float e = depth(rr, cc);
-          if (!valid(e) || e > limit || std::abs(e - d) >= gap) continue;
-          lab = label;
-          queue.push_back(rr * cols + cc);
-        }
+      for (int offset : offsets) {
+        const int j = i + offset;
+        if (lab[j] != 0) continue;
+        const float e = depth_p[j];
+        if (e > limit || std::abs(e - d) >= gap) continue;
+        lab[j] = label;
+        queue.push_back(j);
+      }
     }
     const int blob = static_cast<int>(queue.size());
     if (blob < o.min_hand_pixels) {
       largest_rejected = std::max(largest_rejected, blob);
       continue;
     }
+    int x_min = cols, x_max = -1, y_min = rows, y_max = -1;
+    for (int i : queue) {
+      const int r = i / pcols - 1, c = i % pcols - 1;
+      x_min = std::min(x_min, c);
+      x_max = std::max(x_max, c);
+      y_min = std::min(y_min, r);
+      y_max = std::max(y_max, r);
+    }
     // The hand: mean depth, square padded box (frame coordinates), crop.
     result->found = true;
     result->hand_pixels = blob;
-    result->seed_px = cv::Point(seed % cols + origin_px.x, seed / cols + origin_px.y);
+    result->seed_px = cv::Point(seed % pcols - 1 + origin_px.x, seed / pcols - 1 + origin_px.y);
     result->window.centre_mm = sum_mm / blob;
     result->window.half_range_mm = 0.5 * o.cube_size_mm;
     result->geometry.box = square_box(x_min + origin_px.x, y_min + origin_px.y,
@@ -193,7 +208,7 @@ void crop_hand(const cv::Mat& depth_in, cv::Point origin_px, const HandCropOptio
     const cv::Mat1i& labels = scratch.label;
     if (o.keep_only_hand) {
       sample_crop(depth, origin_px, result->geometry, result->window,
-                  [&](float, int r, int c) { return labels(r, c) == label; }, &result->image);
+                  [&](float, int r, int c) { return labels(r + 1, c + 1) == label; }, &result->image);
     } else {
       sample_crop(depth, origin_px, result->geometry, result->window,
                   [&](float d, int, int) { return d <= max_depth; }, &result->image);

@@ -92,8 +92,9 @@ void validate_keypoint_crop(const KeypointCropOptions& options);
 // Reusable buffers, so a real-time caller allocates nothing per frame after the first.
 struct CropScratch {
   cv::Mat1f depth_mm;         // CV_16U input converted
-  cv::Mat1i label;            // (rows, cols) blob id per pixel, 0 = unvisited
-  std::vector<int> queue;     // region-growing frontier
+  cv::Mat1i label;                  // (rows + 2, cols + 2) blob id per pixel, padded by 1
+  std::vector<float> padded_depth;  // the depth at the same padded indices
+  std::vector<int> queue;           // region-growing frontier (padded indices)
 };
 
 // Finds and crops the hand. A frame without a hand (no reading in range, only specks) is not an

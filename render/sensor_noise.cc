@@ -12,7 +12,8 @@ namespace {
 // Uniform in [0, 1) from the top 53 bits of one engine output.
 double uniform01(std::mt19937_64* rng) { return static_cast<double>((*rng)() >> 11) * 0x1.0p-53; }
 
-// Standard normals by Box-Muller, two per pair of uniforms; the spare is kept for the next call.
+// Standard normals by Marsaglia's polar method (Box-Muller without the trigonometry): a point
+// uniform in the unit disc (rejection, ~21% of draws) gives two independent normals.
 class NormalSource {
  public:
   explicit NormalSource(std::mt19937_64* rng) : rng_(rng) {}
@@ -21,13 +22,16 @@ class NormalSource {
       has_spare_ = false;
       return spare_;
     }
-    const double u1 = 1.0 - uniform01(rng_);  // (0, 1]: log is finite
-    const double u2 = uniform01(rng_);
-    const double radius = std::sqrt(-2.0 * std::log(u1));
-    const double angle = 2.0 * M_PI * u2;
-    spare_ = radius * std::sin(angle);
+    double x, y, s;
+    do {
+      x = 2.0 * uniform01(rng_) - 1.0;
+      y = 2.0 * uniform01(rng_) - 1.0;
+      s = x * x + y * y;
+    } while (s >= 1.0 || s == 0.0);
+    const double scale = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = y * scale;
     has_spare_ = true;
-    return radius * std::cos(angle);
+    return x * scale;
   }
 
  private:
@@ -89,23 +93,50 @@ void sensor_noise_masks(const SensorNoiseOptions& o, const CameraIntrinsics& k, 
   TT_CHECK(edge_mask && grazing_mask);
   const int rows = depth.rows, cols = depth.cols;
   const float gap = static_cast<float>(o.edge_gap_mm);
-  // Discontinuity pixels: foreground with a 4-neighbour (inside the image) that is background or
-  // more than edge_gap_mm away in depth.
+  const double cos_limit = std::cos(o.grazing_angle_rad);
+  // (a, b) of the ray (a, b, 1) through pixel (c, r): a = (origin.x + c - cx) / fx, etc.
+  const double inv_fx = 1.0 / k.fx_px, inv_fy = 1.0 / k.fy_px;
   cv::Mat1b discontinuity(rows, cols, uchar{0});
-  cv::Mat1b fg(rows, cols, uchar{0});
-  for (int r = 0; r < rows; ++r)
+  grazing_mask->create(rows, cols);
+  grazing_mask->setTo(0);
+  for (int r = 0; r < rows; ++r) {
+    const float* row = depth.ptr<float>(r);
+    const float* up = r > 0 ? depth.ptr<float>(r - 1) : nullptr;
+    const float* down = r + 1 < rows ? depth.ptr<float>(r + 1) : nullptr;
+    uchar* disc = discontinuity.ptr<uchar>(r);
+    uchar* graze = grazing_mask->ptr<uchar>(r);
+    const double b = (origin_px.y + r - k.cy_px) * inv_fy;
     for (int c = 0; c < cols; ++c) {
-      const float d = depth(r, c);
+      const float d = row[c];
       if (!foreground(d)) continue;
-      fg(r, c) = 255;
-      auto breaks = [&](int rr, int cc) {
-        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) return false;
-        const float e = depth(rr, cc);
-        return !foreground(e) || std::abs(e - d) > gap;
-      };
-      if (breaks(r - 1, c) || breaks(r + 1, c) || breaks(r, c - 1) || breaks(r, c + 1))
-        discontinuity(r, c) = 255;
+      // A 4-neighbour inside the image that is background or across a depth gap breaks the surface.
+      auto breaks = [&](const float* e) { return e && (!foreground(*e) || std::abs(*e - d) > gap); };
+      const float* l = c > 0 ? row + c - 1 : nullptr;
+      const float* rt = c + 1 < cols ? row + c + 1 : nullptr;
+      const float* u = up ? up + c : nullptr;
+      const float* dn = down ? down + c : nullptr;
+      if (breaks(l) || breaks(rt) || breaks(u) || breaks(dn)) {
+        disc[c] = 255;
+        continue;
+      }
+      if (!l || !rt || !u || !dn) continue;  // no central differences at the image border
+      // Grazing: P(c, r) = z (a, b, 1). With the central differences
+      //   du = P(c+1) - P(c-1) = (a_r zr - a_l zl, b (zr - zl), zr - zl),
+      //   dv = P(r+1) - P(r-1) = (a (zd - zu), b_d zd - b_u zu, zd - zu),
+      // n = du x dv and cos = |n . P| / (|n| |P|), with P taken as the ray (a, b, 1).
+      const double a = (origin_px.x + c - k.cx_px) * inv_fx;
+      const double zl = *l, zr = *rt, zu = *u, zd = *dn;
+      const double du_x = (a + inv_fx) * zr - (a - inv_fx) * zl, du_y = b * (zr - zl), du_z = zr - zl;
+      const double dv_x = a * (zd - zu), dv_y = (b + inv_fy) * zd - (b - inv_fy) * zu, dv_z = zd - zu;
+      const double n_x = du_y * dv_z - du_z * dv_y;
+      const double n_y = du_z * dv_x - du_x * dv_z;
+      const double n_z = du_x * dv_y - du_y * dv_x;
+      const double dot = n_x * a + n_y * b + n_z;
+      const double norms2 = (n_x * n_x + n_y * n_y + n_z * n_z) * (a * a + b * b + 1.0);
+      // |dot| / sqrt(norms2) < cos_limit, squared to avoid the root.
+      if (norms2 > 0.0 && dot * dot < cos_limit * cos_limit * norms2) graze[c] = 255;
     }
+  }
   // Edge band: within edge_band_px - 1 (Chebyshev) of a discontinuity pixel, foreground only.
   if (o.edge_band_px <= 0) {
     *edge_mask = cv::Mat1b(rows, cols, uchar{0});
@@ -114,34 +145,13 @@ void sensor_noise_masks(const SensorNoiseOptions& o, const CameraIntrinsics& k, 
   } else {
     const int size = 2 * (o.edge_band_px - 1) + 1;
     cv::dilate(discontinuity, *edge_mask, cv::getStructuringElement(cv::MORPH_RECT, {size, size}));
-    cv::bitwise_and(*edge_mask, fg, *edge_mask);
-  }
-
-  // Grazing: angle between the surface normal n = dP/du x dP/dv and the viewing ray P, with P the
-  // back-projected point, P(u, v) = ((u - cx) z / fx, (v - cy) z / fy, z), central differences
-  // over neighbours on the same surface (no discontinuity between them).
-  *grazing_mask = cv::Mat1b(rows, cols, uchar{0});
-  const double cos_limit = std::cos(o.grazing_angle_rad);
-  auto point = [&](int r, int c) {
-    const double z = depth(r, c);
-    return Eigen::Vector3d((origin_px.x + c - k.cx_px) * z / k.fx_px,
-                           (origin_px.y + r - k.cy_px) * z / k.fy_px, z);
-  };
-  for (int r = 1; r + 1 < rows; ++r)
-    for (int c = 1; c + 1 < cols; ++c) {
-      const float d = depth(r, c);
-      if (!foreground(d)) continue;
-      const float l = depth(r, c - 1), rt = depth(r, c + 1), up = depth(r - 1, c), dn = depth(r + 1, c);
-      if (!foreground(l) || !foreground(rt) || !foreground(up) || !foreground(dn)) continue;
-      if (std::abs(l - d) > gap || std::abs(rt - d) > gap || std::abs(up - d) > gap ||
-          std::abs(dn - d) > gap)
-        continue;
-      const Eigen::Vector3d n = (point(r, c + 1) - point(r, c - 1)).cross(point(r + 1, c) - point(r - 1, c));
-      const Eigen::Vector3d ray = point(r, c);
-      const double denominator = n.norm() * ray.norm();
-      if (denominator <= 0.0) continue;
-      if (std::abs(n.dot(ray)) / denominator < cos_limit) (*grazing_mask)(r, c) = 255;
+    for (int r = 0; r < rows; ++r) {
+      const float* row = depth.ptr<float>(r);
+      uchar* e = edge_mask->ptr<uchar>(r);
+      for (int c = 0; c < cols; ++c)
+        if (!foreground(row[c])) e[c] = 0;
     }
+  }
 }
 
 void apply_sensor_noise(const SensorNoiseOptions& o, const CameraIntrinsics& k, cv::Point origin_px,

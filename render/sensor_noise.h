@@ -21,7 +21,7 @@
 //  5. random holes: a Poisson(holes_mean) number of discs, each centred on a uniformly chosen
 //     foreground pixel, radius uniform in [hole_radius_min_px, hole_radius_max_px], set to 0.
 // Random numbers: the raw 64-bit outputs of std::mt19937_64 (a fully specified engine) turned into
-// uniforms and Box-Muller normals here, not std::*_distribution (whose algorithms differ between
+// uniforms and (Marsaglia polar) normals here, not std::*_distribution (whose algorithms differ between
 // standard libraries), so the same seed gives the same bytes with any compiler.
 #pragma once
 

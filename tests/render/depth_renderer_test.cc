@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "render/error.h"
+#include "render/primitive_meshes.h"
 
 namespace transteleop {
 namespace {
@@ -288,6 +289,46 @@ TEST(DepthRendererTest, RenderersOnOneThreadDoNotInterfere) {
   EXPECT_GT(cv::countNonZero(a0 != b0), 100);
   DepthRenderer moved = std::move(a);
   EXPECT_EQ(cv::countNonZero(moved.render_mm(camera, scene.instances(0.0)) != a0), 0);
+}
+
+TEST(DepthRendererTest, BackFaceCullingGivesTheSameImageForClosedMeshes) {
+  DepthRendererOptions culling;
+  culling.cull_back_faces = true;
+  DepthRenderer plain, culled(culling);
+  const TriangleMesh sphere = make_sphere_mesh(0.05, 32, 16);
+  const TriangleMesh capsule = make_capsule_mesh(0.02, 0.1, 16, 4);
+  const TriangleMesh cube = make_box_mesh({0.06, 0.03, 0.08});
+  const Camera camera = scene_camera();
+  for (int i = 0; i < 6; ++i) {
+    Eigen::Isometry3f A = Eigen::Isometry3f::Identity(), B = A, C = A;
+    A.translation() = Eigen::Vector3f(0.02f * i, 0.0f, 0.08f);
+    B.linear() = Eigen::AngleAxisf(0.5f * i, Eigen::Vector3f(1, 0.3f, 0).normalized()).toRotationMatrix();
+    B.translation() = Eigen::Vector3f(-0.05f, 0.04f, 0.1f);
+    C.linear() = Eigen::AngleAxisf(0.7f * i, Eigen::Vector3f(0, 0.2f, 1).normalized()).toRotationMatrix();
+    C.translation() = Eigen::Vector3f(0.04f, -0.05f, 0.05f);
+    const std::vector<MeshInstance> scene = {{&sphere, A}, {&capsule, B}, {&cube, C}};
+    const cv::Mat1f a = plain.render_mm(camera, scene), b = culled.render_mm(camera, scene);
+    ASSERT_GT(cv::countNonZero(a), 3000);
+    // Same silhouette; values equal except where a front and a back face meet edge-on at the
+    // silhouette and both cover the pixel centre: there the plain render may keep the back face,
+    // nearer by float rounding only.
+    EXPECT_EQ(cv::countNonZero((a > 0) != (b > 0)), 0) << "pose " << i;
+    double max_diff_mm = 0.0;
+    cv::minMaxLoc(cv::abs(a - b), nullptr, &max_diff_mm);
+    EXPECT_LT(max_diff_mm, 0.01) << "pose " << i;
+    EXPECT_LT(cv::countNonZero(a != b), 5) << "pose " << i;
+  }
+  // Culling is real: an inside-out box (reversed winding) disappears.
+  TriangleMesh inside_out = cube;
+  for (Eigen::Vector3i& t : inside_out.triangles) std::swap(t[1], t[2]);
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.translation() = Eigen::Vector3f(0, 0, 0.05f);
+  const cv::Mat1f shown = plain.render_mm(camera, {{&inside_out, T}});
+  const cv::Mat1f culled_away = culled.render_mm(camera, {{&inside_out, T}});
+  EXPECT_GT(cv::countNonZero(shown), 1000);
+  // Only its far (inner) faces face the camera now: they are drawn, farther than the true front.
+  EXPECT_GT(cv::sum(culled_away)[0] / std::max(1, cv::countNonZero(culled_away)),
+            cv::sum(shown)[0] / std::max(1, cv::countNonZero(shown)) + 1.0);
 }
 
 TEST(DepthRendererTest, BadInputIsAnErrorNotACrash) {
