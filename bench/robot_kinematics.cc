@@ -3,8 +3,8 @@
 //   bench_robot_kinematics [MODEL]   (default builtin:shadow_e_right)
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <ctime>
+#include <random>
 #include <vector>
 
 #include "render/error.h"

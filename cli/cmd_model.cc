@@ -27,8 +27,9 @@ int run_model_info(int argc, char** argv) {
              "packages, or a package directory itself");
   p.flag("strict", "reject joint values outside the limits instead of clamping them");
   p.flag("no-meshes", "do not read mesh files (kinematics only)");
-  p.epilog("Example:\n  transteleop model info builtin:shadow_e_right --joints rh_FFJ3=0.5,"
-           "rh_FFJ2=0.3\nWarnings (clamped values) go to stderr and into the JSON.");
+  p.epilog(
+      "Example:\n  transteleop model info builtin:shadow_e_right --joints rh_FFJ3=0.5,"
+      "rh_FFJ2=0.3\nWarnings (clamped values) go to stderr and into the JSON.");
   if (!p.parse(argc, argv)) return p.exit_code();
 
   RobotLoadOptions options;

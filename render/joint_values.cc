@@ -40,8 +40,8 @@ std::vector<std::string> enforce_joint_limits(const RobotModel& model, LimitMode
     const double value = (*q)[i];
     const char* unit = joint.type == JointType::kPrismatic ? "m" : "rad";
     if (!std::isfinite(value)) {
-      throw Error(str("joint '", joint.name, "' has value ", value, "; expected a finite ",
-                      unit, " value in [", joint.lower, ", ", joint.upper, "]"));
+      throw Error(str("joint '", joint.name, "' has value ", value, "; expected a finite ", unit,
+                      " value in [", joint.lower, ", ", joint.upper, "]"));
     }
     if (value >= joint.lower - kLimitTolerance && value <= joint.upper + kLimitTolerance) continue;
     const std::string what = str("joint '", joint.name, "' value ", value, " ", unit,

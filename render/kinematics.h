@@ -28,15 +28,16 @@ void forward_kinematics(const RobotModel& model, const Eigen::Ref<const Eigen::V
 // Positional Jacobian of a point fixed on `link`: p_root(q) = T_root_link(q) * p_link, and
 // J = d p_root / d q, (3, n_dof). For each moving joint on the path from the root to the link,
 // with unit axis a and origin o in the root frame (both read from the joint's child link pose),
-//   revolute:  J.col(dof) += multiplier * a x (p_root - o),   prismatic: J.col(dof) += multiplier * a,
+//   revolute:  J.col(dof) += multiplier * a x (p_root - o),   prismatic: J.col(dof) += multiplier *
+//   a,
 // so mimic joints add into the column of the coordinate they follow. `T_root_link` must come from
 // forward_kinematics at the same q. Resizes *J only when its size is wrong.
 void point_jacobian(const RobotModel& model, const LinkPoses& T_root_link, int link,
                     const Eigen::Vector3d& p_link, Eigen::Matrix3Xd* J);
 
 // Jacobian of a direction fixed on `link` (e.g. its z axis, for direction goals): d_root =
-// R_root_link * d_link, J = d d_root / d q, (3, n_dof). Revolute joints add multiplier * a x d_root;
-// prismatic joints do not turn anything.
+// R_root_link * d_link, J = d d_root / d q, (3, n_dof). Revolute joints add multiplier * a x
+// d_root; prismatic joints do not turn anything.
 void direction_jacobian(const RobotModel& model, const LinkPoses& T_root_link, int link,
                         const Eigen::Vector3d& d_link, Eigen::Matrix3Xd* J);
 

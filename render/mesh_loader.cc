@@ -49,8 +49,8 @@ void append_node(const aiScene& scene, const aiNode& node, const Eigen::Matrix4d
 // The scale may mirror (a negative component); it must not collapse the mesh.
 void check_scale(const Eigen::Vector3d& scale, const std::string& what) {
   if (!scale.allFinite() || (scale.array() == 0.0).any()) {
-    throw Error(str(what, ": scale must be finite and non-zero per axis, got (",
-                    scale.transpose(), ")"));
+    throw Error(
+        str(what, ": scale must be finite and non-zero per axis, got (", scale.transpose(), ")"));
   }
 }
 
@@ -66,12 +66,13 @@ TriangleMesh load_mesh_file(const std::string& path, const MeshLoadOptions& opti
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION,
                            options.ignore_collada_up_axis);
   // Drop what a depth renderer does not need before post-processing runs on it.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = importer.ReadFile(
       path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
   if (scene == nullptr || scene->mRootNode == nullptr) {
-    throw Error(str("mesh file '", path, "' could not be read by assimp: ",
-                    importer.GetErrorString(),
+    throw Error(str("mesh file '", path,
+                    "' could not be read by assimp: ", importer.GetErrorString(),
                     " (expected a mesh format assimp reads: STL, DAE, OBJ, glTF/GLB, ...)"));
   }
   TriangleMesh mesh;

@@ -17,11 +17,21 @@ std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buffer[8];
@@ -119,8 +129,7 @@ std::string model_info_json(const RobotModel& model, const Eigen::VectorXd& q,
        << (link.parent_joint < 0 ? std::string("null")
                                  : quoted(model.joint(link.parent_joint).name))
        << ", \"num_visuals\": " << link.visuals.size()
-       << ",\n     \"position_m\": " << array(T.translation())
-       << ", \"quaternion_wxyz\": "
+       << ",\n     \"position_m\": " << array(T.translation()) << ", \"quaternion_wxyz\": "
        << array(Eigen::Vector4d(quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()))
        << ", \"rpy_rad\": " << array(rpy_from_rotation(T.linear())) << "}"
        << (l + 1 < model.num_links() ? "," : "") << "\n";

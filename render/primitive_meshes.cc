@@ -59,8 +59,8 @@ TriangleMesh revolve(const std::vector<ProfilePoint>& profile, int segments) {
 
 void check_positive(double value, const char* what) {
   if (!(value > 0.0) || !std::isfinite(value)) {
-    throw Error(str("primitive shape: ", what, " must be a positive finite length in metres, got ",
-                    value));
+    throw Error(
+        str("primitive shape: ", what, " must be a positive finite length in metres, got ", value));
   }
 }
 

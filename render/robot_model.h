@@ -110,7 +110,7 @@ class RobotModel {
 
  private:
   Parts parts_;
-  Eigen::VectorXd lower_, upper_;                   // (n_dof)
+  Eigen::VectorXd lower_, upper_;  // (n_dof)
   std::map<std::string, int, std::less<>> link_by_name_;
   std::map<std::string, int, std::less<>> joint_by_name_;
 };

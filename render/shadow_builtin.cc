@@ -121,9 +121,10 @@ void add_finger_phalanges(UrdfText* u, const std::string& f /* "ff" */,
 
 std::string shadow_e_right_urdf() {
   UrdfText u;
-  u.raw("<?xml version=\"1.0\"?>\n"
-        "<!-- transteleop built-in right Shadow hand E: E3M5 kinematics and limits, project-made "
-        "geometry. -->\n<robot name=\"shadow_e_right_builtin\">\n");
+  u.raw(
+      "<?xml version=\"1.0\"?>\n"
+      "<!-- transteleop built-in right Shadow hand E: E3M5 kinematics and limits, project-made "
+      "geometry. -->\n<robot name=\"shadow_e_right_builtin\">\n");
 
   // Forearm: a cylinder along z up to the wrist (the real housing is ~0.135 m across).
   u.begin_link("rh_forearm");

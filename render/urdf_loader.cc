@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -63,10 +63,10 @@ urdf::ModelInterfaceSharedPtr parse_urdf_capturing(const std::string& xml,
 
 Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                  pose.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  T.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .normalized()
+          .toRotationMatrix();
   T.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
   return T;
 }
@@ -81,8 +81,9 @@ class MeshCache {
     std::shared_ptr<const TriangleMesh>& raw = raw_[path];
     if (raw == nullptr) raw = std::make_shared<const TriangleMesh>(load_mesh_file(path));
     std::shared_ptr<const TriangleMesh> mesh =
-        (scale.array() == 1.0).all() ? raw
-                                     : std::make_shared<const TriangleMesh>(scale_mesh(*raw, scale));
+        (scale.array() == 1.0).all()
+            ? raw
+            : std::make_shared<const TriangleMesh>(scale_mesh(*raw, scale));
     scaled_.emplace(key, mesh);
     return mesh;
   }
@@ -125,17 +126,15 @@ struct Builder {
         case urdf::Geometry::BOX: {
           const auto& box = static_cast<const urdf::Box&>(g);
           const Eigen::Vector3d size(box.dim.x, box.dim.y, box.dim.z);
-          v.mesh = std::make_shared<const TriangleMesh>(primitive(link, [&] {
-            return make_box_mesh(size);
-          }));
+          v.mesh = std::make_shared<const TriangleMesh>(
+              primitive(link, [&] { return make_box_mesh(size); }));
           v.source = str("box ", size.x(), " ", size.y(), " ", size.z());
           break;
         }
         case urdf::Geometry::CYLINDER: {
           const auto& c = static_cast<const urdf::Cylinder&>(g);
-          v.mesh = std::make_shared<const TriangleMesh>(primitive(link, [&] {
-            return make_cylinder_mesh(c.radius, c.length, segments);
-          }));
+          v.mesh = std::make_shared<const TriangleMesh>(
+              primitive(link, [&] { return make_cylinder_mesh(c.radius, c.length, segments); }));
           v.source = str("cylinder radius ", c.radius, " length ", c.length);
           break;
         }
@@ -192,13 +191,21 @@ struct Builder {
     out.child_link = child_link;
     out.T_parent_joint = to_isometry(j.parent_to_joint_origin_transform);
     switch (j.type) {
-      case urdf::Joint::REVOLUTE: out.type = JointType::kRevolute; break;
-      case urdf::Joint::CONTINUOUS: out.type = JointType::kContinuous; break;
-      case urdf::Joint::PRISMATIC: out.type = JointType::kPrismatic; break;
-      case urdf::Joint::FIXED: out.type = JointType::kFixed; break;
+      case urdf::Joint::REVOLUTE:
+        out.type = JointType::kRevolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        out.type = JointType::kContinuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        out.type = JointType::kPrismatic;
+        break;
+      case urdf::Joint::FIXED:
+        out.type = JointType::kFixed;
+        break;
       default:
         throw Error(where(str("joint '", j.name, "' has type ",
-                              j.type == urdf::Joint::FLOATING  ? "floating"
+                              j.type == urdf::Joint::FLOATING ? "floating"
                               : j.type == urdf::Joint::PLANAR ? "planar"
                                                               : "unknown",
                               "; supported: revolute, continuous, prismatic, fixed")));
@@ -295,15 +302,15 @@ struct Builder {
       for (size_t steps = 0;; ++steps) {
         const auto it = by_name.find(next);
         if (it == by_name.end()) {
-          throw Error(where(str("joint '", m.name, "' mimics '", next,
-                                "', which is not a joint of this robot",
-                                did_you_mean(next, names))));
+          throw Error(
+              where(str("joint '", m.name, "' mimics '", next,
+                        "', which is not a joint of this robot", did_you_mean(next, names))));
         }
         const RobotJoint& s = parts.joints[it->second];
         chain += " -> " + s.name;
         if (s.type == JointType::kFixed) {
-          throw Error(where(str("joint '", m.name, "' mimics the fixed joint '", s.name,
-                                "' (", chain, "); expected a moving joint")));
+          throw Error(where(str("joint '", m.name, "' mimics the fixed joint '", s.name, "' (",
+                                chain, "); expected a moving joint")));
         }
         if (!s.is_mimic()) {
           source_joint = it->second;
@@ -399,10 +406,15 @@ RobotModel load_urdf_string(const std::string& xml, const std::string& urdf_dir,
   }
   const char* ros_package_path =
       options.use_ros_package_path ? std::getenv("ROS_PACKAGE_PATH") : nullptr;
-  Builder builder{*urdf, urdf_dir, source, options,
-                  package_search_path(options.package_path,
-                                      ros_package_path ? ros_package_path : ""),
-                  {}, {}, {}};
+  Builder builder{
+      *urdf,
+      urdf_dir,
+      source,
+      options,
+      package_search_path(options.package_path, ros_package_path ? ros_package_path : ""),
+      {},
+      {},
+      {}};
   const std::vector<std::string> order = urdf_joint_order(xml);
   for (int k = 0; k < static_cast<int>(order.size()); ++k) builder.document_index[order[k]] = k;
   builder.parts.name = urdf->getName();
@@ -417,7 +429,8 @@ RobotModel load_urdf_string(const std::string& xml, const std::string& urdf_dir,
 RobotModel load_urdf_file(const std::string& path, const RobotLoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw Error(str("URDF file '", path, "' cannot be opened (missing or unreadable); expected a "
+    throw Error(str("URDF file '", path,
+                    "' cannot be opened (missing or unreadable); expected a "
                     "URDF file path or builtin:<name>"));
   }
   std::stringstream text;

@@ -20,8 +20,8 @@ TEST(JointValues, ClampWarnsPerJointAndStrictRejects) {
   Eigen::VectorXd q = Eigen::VectorXd::Zero(m.num_dofs());
   const int ffj2 = m.dof_index("rh_FFJ2");
   const int thj5 = m.dof_index("rh_THJ5");
-  q[ffj2] = 2.0;    // limits [0, pi/2]
-  q[thj5] = -1.5;   // limits [-pi/3, pi/3]
+  q[ffj2] = 2.0;   // limits [0, pi/2]
+  q[thj5] = -1.5;  // limits [-pi/3, pi/3]
   {
     Eigen::VectorXd strict = q;
     try {

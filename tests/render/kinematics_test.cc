@@ -15,9 +15,9 @@
 namespace transteleop {
 namespace {
 
-using testing_support::random_configuration;
 using Eigen::AngleAxisd;
 using Eigen::Vector3d;
+using testing_support::random_configuration;
 
 double max_jacobian_error(const RobotModel& m, int trials, unsigned seed);
 
@@ -39,9 +39,9 @@ TinyPoses tiny_closed_form(double d, double a, double s) {
   // (0.2, d, 0) in the arm frame, turned by pi/2 about z: (x, y, z) -> (-y, x, z).
   const Vector3d tool_in_slider(0.05 + 0.04 * std::sin(b), 0.0, 0.04 * std::cos(b));
   const Vector3d tool_in_arm(0.2 - tool_in_slider.y(), d + tool_in_slider.x(), tool_in_slider.z());
-  p.tool = Vector3d(0, 0, 0.1) + Vector3d(std::cos(a) * tool_in_arm.x() - std::sin(a) * tool_in_arm.y(),
-                                          std::sin(a) * tool_in_arm.x() + std::cos(a) * tool_in_arm.y(),
-                                          tool_in_arm.z());
+  p.tool = Vector3d(0, 0, 0.1) +
+           Vector3d(std::cos(a) * tool_in_arm.x() - std::sin(a) * tool_in_arm.y(),
+                    std::sin(a) * tool_in_arm.x() + std::cos(a) * tool_in_arm.y(), tool_in_arm.z());
   p.R_tool = Rz(a) * Rz(std::numbers::pi / 2) * Ry(b);
   p.finger = p.tool;  // follow2 turns about x at the same origin as the tool mount
   p.R_finger = p.R_tool * Rx(c);

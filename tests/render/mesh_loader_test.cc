@@ -17,8 +17,7 @@ using testing_support::signed_volume;
 using testing_support::TempDir;
 
 std::string base64(const std::string& bytes) {
-  static const char* kAlphabet =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   for (size_t i = 0; i < bytes.size(); i += 3) {
     uint32_t chunk = static_cast<uint8_t>(bytes[i]) << 16;
@@ -231,9 +230,8 @@ TEST(MeshLoader, ShadowMeshesInTheLinkFrame) {
       // Rotated into Y up by assimp, z and y swap roles: the long axis would be y.
       MeshLoadOptions rotated = mm;
       rotated.ignore_collada_up_axis = false;
-      const Eigen::Vector3f rotated_size = mesh_bounding_box(load_mesh_file(components + e.file,
-                                                                            rotated))
-                                               .sizes();
+      const Eigen::Vector3f rotated_size =
+          mesh_bounding_box(load_mesh_file(components + e.file, rotated)).sizes();
       EXPECT_NEAR(rotated_size.y(), size.z(), 1e-5f);
       EXPECT_NEAR(rotated_size.z(), size.y(), 1e-5f);
     }

@@ -59,8 +59,10 @@ bool balanced_json(const std::string& json) {
   for (size_t i = 0; i < json.size(); ++i) {
     const char c = json[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
       continue;
     }
     if (c == '"') in_string = true;
@@ -94,13 +96,14 @@ TEST(ModelInfo, PrintsJointsAndLinkPosesAtTheGivenJoints) {
   EXPECT_TRUE(r.err.empty()) << r.err;
   EXPECT_TRUE(balanced_json(r.out)) << r.out;
   EXPECT_TRUE(has(r.out, "\"rh_FFJ3\": 0.5")) << r.out;
-  EXPECT_TRUE(has(r.out, "{\"name\": \"rh_THJ5\", \"type\": \"revolute\", \"parent\": "
-                         "\"rh_palm\", \"child\": \"rh_thbase\""));
+  EXPECT_TRUE(has(r.out,
+                  "{\"name\": \"rh_THJ5\", \"type\": \"revolute\", \"parent\": "
+                  "\"rh_palm\", \"child\": \"rh_thbase\""));
   EXPECT_TRUE(has(r.out, "\"axis\": [0, 0, -1], \"lower\": -1.047197551, \"upper\": 1.047197551"));
   // Every keypoint's printed position is FK's, to the printed precision.
   const RobotModel m = load_robot_model(kShadowBuiltinSpec);
-  const Eigen::VectorXd q = joint_vector_from_assignments(
-      m, {{"rh_FFJ3", 0.5}, {"rh_THJ5", -0.4}, {"rh_WRJ2", 0.1}});
+  const Eigen::VectorXd q =
+      joint_vector_from_assignments(m, {{"rh_FFJ3", 0.5}, {"rh_THJ5", -0.4}, {"rh_WRJ2", 0.1}});
   LinkPoses T;
   forward_kinematics(m, q, &T);
   for (const std::string& link : shadow_keypoint_link_names()) {
@@ -149,17 +152,17 @@ TEST(ModelInfo, BadInputNamesWhatIsWrong) {
 TEST(ModelInfo, PackagePathOptionResolvesPackageUris) {
   ASSERT_TRUE(testing_support::shadow_urdf_present());
   TempDir dir("cli_package");
-  const std::string urdf = dir.write(
-      "hand.urdf",
-      "<robot name='hand_part'><link name='rh_ffmiddle'><visual><geometry><mesh "
-      "filename='package://sr_description/meshes/components/f_middle/f_middle_E3M5.dae' "
-      "scale='0.001 0.001 0.001'/></geometry></visual></link></robot>");
+  const std::string urdf =
+      dir.write("hand.urdf",
+                "<robot name='hand_part'><link name='rh_ffmiddle'><visual><geometry><mesh "
+                "filename='package://sr_description/meshes/components/f_middle/f_middle_E3M5.dae' "
+                "scale='0.001 0.001 0.001'/></geometry></visual></link></robot>");
   const std::string shared = std::string(TT_SHARED_DIR) + "/assets/shadow_hand_e3m5";
   const CliResult without = run_cli("info " + urdf);
   EXPECT_EQ(without.exit_code, 1);
   EXPECT_TRUE(has(without.err, "link 'rh_ffmiddle'")) << without.err;
-  const CliResult with = run_cli("info " + urdf + " --package-path /nonexistent --package-path " +
-                                 shared);
+  const CliResult with =
+      run_cli("info " + urdf + " --package-path /nonexistent --package-path " + shared);
   EXPECT_EQ(with.exit_code, 0) << with.err;
   EXPECT_TRUE(has(with.out, "\"num_visuals\": 1")) << with.out;
   // The real URDF itself (relative mesh paths).
@@ -172,8 +175,9 @@ TEST(ModelInfo, MimicAndContinuousJointsInTheJson) {
   const RobotModel m = load_urdf_string(testing_support::tiny_urdf(), "", "tiny.urdf");
   const std::string json = model_info_json(m, neutral_configuration(m), {"a \"quoted\" warning"});
   EXPECT_TRUE(balanced_json(json)) << json;
-  EXPECT_TRUE(has(json, "\"mimic\": {\"joint\": \"follow\", \"coordinate\": \"shoulder\", "
-                        "\"multiplier\": 1, \"offset\": 0.15}"))
+  EXPECT_TRUE(has(json,
+                  "\"mimic\": {\"joint\": \"follow\", \"coordinate\": \"shoulder\", "
+                  "\"multiplier\": 1, \"offset\": 0.15}"))
       << json;
   EXPECT_TRUE(has(json, "\"type\": \"continuous\""));
   EXPECT_TRUE(has(json, "\"lower\": null, \"upper\": null"));  // infinite limits

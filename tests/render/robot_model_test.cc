@@ -139,10 +139,10 @@ TEST(RobotModel, MalformedUrdfNamesTheFileAndUrdfdomsComplaint) {
   EXPECT_TRUE(has(e1, "urdfdom")) << e1;
   EXPECT_FALSE(has(e1, "(no message)")) << e1;
   // Well-formed XML, invalid model: a joint to a link that does not exist.
-  const std::string dangling = dir.write(
-      "dangling.urdf",
-      "<robot name='x'><link name='a'/><joint name='j' type='fixed'><parent link='a'/>"
-      "<child link='ghost'/></joint></robot>");
+  const std::string dangling =
+      dir.write("dangling.urdf",
+                "<robot name='x'><link name='a'/><joint name='j' type='fixed'><parent link='a'/>"
+                "<child link='ghost'/></joint></robot>");
   const std::string e2 = error_of([&] { load_robot_model(dangling); });
   EXPECT_TRUE(has(e2, dangling)) << e2;
   EXPECT_TRUE(has(e2, "ghost")) << e2;  // urdfdom's own words name the missing link
@@ -192,7 +192,8 @@ TEST(RobotModel, UnsupportedJointsAndBadMimicsAreRejected) {
       "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'>"
       "<parent link='a'/><child link='b'/><limit lower='1' upper='0' effort='1' velocity='1'/>"
       "</joint></robot>";
-  EXPECT_TRUE(has(error_of([&] { load_urdf_string(inverted, "", "i.urdf"); }), "lower 1 > upper 0"));
+  EXPECT_TRUE(
+      has(error_of([&] { load_urdf_string(inverted, "", "i.urdf"); }), "lower 1 > upper 0"));
 }
 
 // A URDF in `dir` whose link "part" has a mesh `filename` (an OBJ written into dir/pkgs/my_pkg).
@@ -264,10 +265,10 @@ TEST(RobotModel, PackageUrisResolveThroughTheSearchPath) {
   EXPECT_EQ(r.path, dir.path() + "/renamed/checkout/meshes/part.obj");
   dir.write("other/my_pkg/package.xml", "<package><name>not_my_pkg</name></package>");
   dir.write("other/my_pkg/meshes/part.obj", testing_support::pyramid_obj());
-  EXPECT_EQ(resolve_resource_path("package://my_pkg/meshes/part.obj", "",
-                                  {dir.path() + "/other/my_pkg"})
-                .path,
-            "");
+  EXPECT_EQ(
+      resolve_resource_path("package://my_pkg/meshes/part.obj", "", {dir.path() + "/other/my_pkg"})
+          .path,
+      "");
   // 5) file:// URIs and absolute paths.
   EXPECT_EQ(resolve_resource_path("file://" + expected, "/ignored", {}).path, expected);
   EXPECT_EQ(resolve_resource_path(expected, "/ignored", {}).path, expected);

@@ -23,9 +23,9 @@ class TempDir {
  public:
   explicit TempDir(const std::string& tag) {
     static int counter = 0;
-    path_ = std::filesystem::temp_directory_path() /
-            ("tt_robot_" + tag + "_" + std::to_string(::getpid()) + "_" +
-             std::to_string(counter++));
+    path_ =
+        std::filesystem::temp_directory_path() /
+        ("tt_robot_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
@@ -134,7 +134,8 @@ inline std::string tiny_urdf(const std::string& extra_links = "") {
     <origin xyz="0 0.3 0"/>
     <axis xyz="0 0 2"/>
   </joint>
-)" + extra_links + "</robot>\n";
+)" + extra_links +
+         "</robot>\n";
 }
 
 // A joint vector drawn uniformly within [lower, upper] per coordinate (continuous: [-pi, pi]).

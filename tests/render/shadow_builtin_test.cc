@@ -50,9 +50,9 @@ TEST(ShadowBuiltin, AgreesWithTheRealUrdfOnKeypointsForRandomJoints) {
     forward_kinematics(builtin, q, &T_builtin);
     forward_kinematics(real, q, &T_real);
     for (const std::string& link : links) {
-      const double d = (forearm_position(builtin, T_builtin, link) -
-                        forearm_position(real, T_real, link))
-                           .norm();
+      const double d =
+          (forearm_position(builtin, T_builtin, link) - forearm_position(real, T_real, link))
+              .norm();
       if (d > worst_m) worst_m = d, worst_link = link;
     }
   }
