@@ -22,23 +22,38 @@ void gemm_reference(const GemmArgs& g, const T* a, const T* b, T* c);
 // oneDNN's JIT sgemm (measured faster than OpenBLAS 0.3.21 here: ~190 vs ~90 GFLOP/s per core).
 void gemm_fast(const GemmArgs& g, const float* a, const float* b, float* c);
 
-// bf16 inputs, fp32 accumulation and output: op(A) and op(B) are rounded to bf16 (round to
-// nearest even) into per-thread grow-only buffers, then multiplied by oneDNN's bf16 matmul
-// (primitives cached per thread and shape). alpha must be 1, beta 0 or 1.
-void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c);
+// Optional bf16 copies of a gemm_bf16 operand, in the same layout and with the same leading
+// dimension as the fp32 operand (e.g. a layer's weights, converted once per forward and reused by
+// every product of the forward and the backward). Null = gemm_bf16 converts the fp32 operand.
+struct Bf16Operands {
+  const uint16_t* a = nullptr;
+  const uint16_t* b = nullptr;
+};
 
-// Dispatch on the precision/path flags (double always takes the reference).
+// Rounds n floats to bf16 (round to nearest even).
+void convert_to_bf16(const float* x, int64_t n, uint16_t* out);
+
+// bf16 inputs, fp32 accumulation and output: operands without a bf16 copy are rounded to bf16
+// (round to nearest even, layout kept) into per-thread grow-only buffers; the product is oneDNN's
+// bf16 matmul with the transposes expressed as strides (primitives cached per thread and shape).
+// alpha must be 1, beta 0 or 1.
+void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c, Bf16Operands pre = {});
+
+// Dispatch on the precision/path flags (double always takes the reference; pre is used by the
+// bf16 path only).
 template <typename T>
-inline void gemm(bool fast, bool bf16, const GemmArgs& g, const T* a, const T* b, T* c) {
+inline void gemm(bool fast, bool bf16, const GemmArgs& g, const T* a, const T* b, T* c,
+                 Bf16Operands pre = {}) {
   if constexpr (sizeof(T) == sizeof(float)) {
     if (fast) {
       if (bf16)
-        gemm_bf16(g, a, b, c);
+        gemm_bf16(g, a, b, c, pre);
       else
         gemm_fast(g, a, b, c);
       return;
     }
   }
+  (void)pre;
   gemm_reference(g, a, b, c);
 }
 

@@ -1,6 +1,8 @@
 // gemm_bf16: fp32 operands rounded to bf16, multiplied by oneDNN's matmul primitive with fp32
-// accumulation and output (AVX512-BF16 on this CPU). Primitives are cached per calling thread
-// and shape, conversion buffers grow only, so steady-state calls do not allocate.
+// accumulation and output (AVX512-BF16 on this CPU). The operands keep their storage layout: a
+// transposed operand is described to oneDNN by its strides, so conversion is a contiguous pass and
+// pre-converted operands (Bf16Operands) are used as they are. Primitives are cached per calling
+// thread and shape, conversion buffers grow only, so steady-state calls do not allocate.
 #include <cstring>
 #include <map>
 #include <tuple>
@@ -25,15 +27,9 @@ inline uint16_t to_bf16(float f) {
   return static_cast<uint16_t>(u >> 16);
 }
 
-// Packs op(X) (rows, cols) into a dense row-major bf16 matrix.
-void pack(const float* x, int64_t ld, bool trans, int64_t rows, int64_t cols, uint16_t* out) {
-  if (!trans) {
-    for (int64_t r = 0; r < rows; ++r)
-      for (int64_t c = 0; c < cols; ++c) out[r * cols + c] = to_bf16(x[r * ld + c]);
-  } else {
-    for (int64_t c = 0; c < cols; ++c)
-      for (int64_t r = 0; r < rows; ++r) out[r * cols + c] = to_bf16(x[c * ld + r]);
-  }
+// Converts the stored (rows, cols) block of X with row stride ld into a dense (rows, cols) array.
+void convert_block(const float* x, int64_t ld, int64_t rows, int64_t cols, uint16_t* out) {
+  for (int64_t r = 0; r < rows; ++r) convert_to_bf16(x + r * ld, cols, out + r * cols);
 }
 
 struct Entry {
@@ -41,10 +37,13 @@ struct Entry {
   dnnl::memory a, b, c;
 };
 
+// (m, n, k, lda, ldb, ldc, trans_a, trans_b, accumulate); lda/ldb are those of the bf16 arrays.
+using Key = std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, int64_t, bool, bool, bool>;
+
 struct ThreadState {
   dnnl::engine engine{dnnl::engine::kind::cpu, 0};
   dnnl::stream stream{engine};
-  std::map<std::tuple<int64_t, int64_t, int64_t, int64_t, bool>, Entry> cache;
+  std::map<Key, Entry> cache;
   std::vector<uint16_t> a, b;
   ThreadState() { omp_set_num_threads(1); }
 };
@@ -54,24 +53,45 @@ ThreadState& state() {
   return s;
 }
 
+// Strides of op(X) (rows, cols) stored with row stride ld, transposed or not.
+dnnl::memory::dims strides(bool trans, int64_t ld) {
+  return trans ? dnnl::memory::dims{1, ld} : dnnl::memory::dims{ld, 1};
+}
+
 }  // namespace
 
-void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c) {
+void convert_to_bf16(const float* x, int64_t n, uint16_t* out) {
+  for (int64_t i = 0; i < n; ++i) out[i] = to_bf16(x[i]);
+}
+
+void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c, Bf16Operands pre) {
   if (g.m == 0 || g.n == 0) return;
   TT_CHECK(g.alpha == 1.f && (g.beta == 0.f || g.beta == 1.f), "gemm_bf16 supports alpha 1, beta 0/1");
   ThreadState& s = state();
-  if (int64_t(s.a.size()) < g.m * g.k) s.a.resize(g.m * g.k);
-  if (int64_t(s.b.size()) < g.k * g.n) s.b.resize(g.k * g.n);
-  pack(a, g.lda, g.trans_a, g.m, g.k, s.a.data());
-  pack(b, g.ldb, g.trans_b, g.k, g.n, s.b.data());
+  // Stored shapes: A is (m, k), or (k, m) when transposed; B is (k, n), or (n, k).
+  const int64_t a_rows = g.trans_a ? g.k : g.m, a_cols = g.trans_a ? g.m : g.k;
+  const int64_t b_rows = g.trans_b ? g.n : g.k, b_cols = g.trans_b ? g.k : g.n;
+  const uint16_t* a16 = pre.a;
+  int64_t lda = g.lda;
+  if (!a16) {
+    if (int64_t(s.a.size()) < a_rows * a_cols) s.a.resize(a_rows * a_cols);
+    convert_block(a, g.lda, a_rows, a_cols, s.a.data());
+    a16 = s.a.data(), lda = a_cols;
+  }
+  const uint16_t* b16 = pre.b;
+  int64_t ldb = g.ldb;
+  if (!b16) {
+    if (int64_t(s.b.size()) < b_rows * b_cols) s.b.resize(b_rows * b_cols);
+    convert_block(b, g.ldb, b_rows, b_cols, s.b.data());
+    b16 = s.b.data(), ldb = b_cols;
+  }
   const bool accumulate = g.beta == 1.f;
-  auto key = std::make_tuple(g.m, g.n, g.k, g.ldc, accumulate);
+  const Key key{g.m, g.n, g.k, lda, ldb, g.ldc, g.trans_a, g.trans_b, accumulate};
   auto it = s.cache.find(key);
   if (it == s.cache.end()) {
     using dt = dnnl::memory::data_type;
-    using tag = dnnl::memory::format_tag;
-    dnnl::memory::desc ad({g.m, g.k}, dt::bf16, tag::ab);
-    dnnl::memory::desc bd({g.k, g.n}, dt::bf16, tag::ab);
+    dnnl::memory::desc ad({g.m, g.k}, dt::bf16, strides(g.trans_a, lda));
+    dnnl::memory::desc bd({g.k, g.n}, dt::bf16, strides(g.trans_b, ldb));
     dnnl::memory::desc cd({g.m, g.n}, dt::f32, dnnl::memory::dims{g.ldc, 1});
     dnnl::primitive_attr attr;
     if (accumulate) {
@@ -85,8 +105,8 @@ void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c) {
     it = s.cache.emplace(key, std::move(e)).first;
   }
   Entry& e = it->second;
-  e.a.set_data_handle(s.a.data());
-  e.b.set_data_handle(s.b.data());
+  e.a.set_data_handle(const_cast<uint16_t*>(a16));
+  e.b.set_data_handle(const_cast<uint16_t*>(b16));
   e.c.set_data_handle(c);
   e.prim.execute(s.stream, {{DNNL_ARG_SRC, e.a}, {DNNL_ARG_WEIGHTS, e.b}, {DNNL_ARG_DST, e.c}});
   s.stream.wait();

@@ -35,7 +35,8 @@ int64_t spatial(const Shape& s) {
 }  // namespace
 
 template <typename T>
-void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) {
+void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c,
+                            T post_slope) {
   const Shape& s = x.shape();
   TT_CHECK((s.rank == 2 || s.rank == 4) && s[1] == channels, "batch norm input ", s,
            " expected (N, ", channels, "[, H, W])");
@@ -78,7 +79,8 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
         for (int64_t i = 0; i < S; ++i) {
           const T xh = (x[off + i] - m) * inv;
           c->xhat[off + i] = xh;
-          (*y)[off + i] = g * xh + bt;
+          const T z = g * xh + bt;
+          (*y)[off + i] = z > T(0) ? z : post_slope * z;
         }
       }
     }

@@ -31,7 +31,9 @@ struct BatchNormT {
   };
 
   // Not const: a training-mode forward updates the running statistics.
-  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c);
+  // post_slope fuses a (leaky) ReLU into the output pass: y = z > 0 ? z : post_slope * z for the
+  // normalised z (1 = no activation, 0 = ReLU, 0.2 = LeakyReLU(0.2)). xhat is always pre-activation.
+  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c, T post_slope = T(1));
   void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
   std::vector<ParamRefT<T>> params();
   std::vector<ParamRefT<T>> buffers();  // running statistics (grad = nullptr)

@@ -2,6 +2,7 @@
 
 #include <type_traits>
 
+#include "train/kernels/bf16_weights.h"
 #include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
 #include "train/kernels/image_group.h"
@@ -97,8 +98,13 @@ void backward_reference(Conv2dT<T>& L, const TensorT<T>& x, const TensorT<T>& dy
         }
 }
 
-// im2col + GEMM, images split across threads, small maps grouped g images per product.
-void forward_fast(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y) {
+// im2col + GEMM, images split across threads, small maps grouped g images per product, large
+// lowerings (e.g. the 7x7 output conv on 96x96: 1568 x 9216 per image) done in row tiles that
+// stay in cache instead of one lowering per image that streams through memory.
+void forward_fast(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
+                  Conv2dT<float>::Cache* c) {
+  if (ctx.bf16) refresh_bf16_copy(ctx, L.W, &c->W_bf16);
+  const Bf16Operands w16{ctx.bf16 ? c->W_bf16.data() : nullptr, nullptr};
   const Shape xs = x.shape(), ys = y->shape();
   const ConvGeometry geo = geometry(L, xs, ys);
   const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
@@ -106,16 +112,33 @@ void forward_fast(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Te
     const int g_max = image_group_size(hw, n1 - n0);
     Tensor& col = ctx.scratch(t, 0);
     Tensor& out = ctx.scratch(t, 1);
-    col.resize({int(K), int(g_max * hw)});
+    const int tile = im2col_tile_rows(geo), OW = geo.out_width;
+    col.resize({int(K), int(g_max > 1 ? g_max * hw : int64_t(tile) * OW)});
     if (g_max > 1) out.resize({L.out_channels, int(g_max * hw)});
     for (int64_t n = n0; n < n1; n += g_max) {
       const int g = static_cast<int>(std::min<int64_t>(g_max, n1 - n));
       const int64_t cols = g * hw;
+      if (g == 1) {
+        // y_n[:, rows r0..r1) (Cout, ct) = W (Cout, K) * col (K, ct), ct = (r1 - r0) * OW
+        float* yn = y->data() + n * L.out_channels * hw;
+        for (int r0 = 0; r0 < geo.out_height; r0 += tile) {
+          const int r1 = std::min(geo.out_height, r0 + tile);
+          const int64_t ct = int64_t(r1 - r0) * OW;
+          im2col_rows(geo, x.data() + n * x_img, r0, r1, col.data(), ct);
+          GemmArgs a;
+          a.m = L.out_channels, a.n = ct, a.k = K, a.lda = K, a.ldb = ct, a.ldc = hw;
+          gemm(true, ctx.bf16, a, L.W.data(), col.data(), yn + int64_t(r0) * OW, w16);
+        }
+        if (L.has_bias)
+          for (int o = 0; o < L.out_channels; ++o)
+            for (int64_t p = 0; p < hw; ++p) yn[o * hw + p] += L.b[o];
+        continue;
+      }
       for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
       float* dst = g == 1 ? y->data() + n * L.out_channels * hw : out.data();
       GemmArgs a;
       a.m = L.out_channels, a.n = cols, a.k = K, a.lda = K, a.ldb = cols, a.ldc = cols;
-      gemm(true, ctx.bf16, a, L.W.data(), col.data(), dst);
+      gemm(true, ctx.bf16, a, L.W.data(), col.data(), dst, w16);
       if (g > 1) scatter_images(out.data(), int(n), g, L.out_channels, hw, y->data());
       if (L.has_bias)
         for (int k = 0; k < g; ++k)
@@ -128,24 +151,52 @@ void forward_fast(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Te
 }
 
 void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
-                   Tensor* dx) {
+                   const Conv2dT<float>::Cache& c, Tensor* dx) {
+  const Bf16Operands w16{ctx.bf16 ? c.W_bf16.data() : nullptr, nullptr};
   const Shape xs = x.shape(), ys = dy.shape();
   const ConvGeometry geo = geometry(L, xs, ys);
   const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
   const int Cout = L.out_channels;
-  if (dx) dx->resize_zero(xs);
+  if (dx) dx->resize(xs);  // each thread zeroes its own images just before col2im
   WeightGradReduce reduce(ctx, L.W.size(), L.has_bias ? Cout : 0);
   ctx.pool->parallel_for(ys[0], [&](int64_t n0, int64_t n1, int t) {
     const int g_max = image_group_size(hw, n1 - n0);
     Tensor& col = ctx.scratch(t, 0);
     Tensor& dyg = ctx.scratch(t, 1);
-    col.resize({int(K), int(g_max * hw)});
+    const int tile = im2col_tile_rows(geo), OW = geo.out_width;
+    col.resize({int(K), int(g_max > 1 ? g_max * hw : int64_t(tile) * OW)});
     if (g_max > 1) dyg.resize({Cout, int(g_max * hw)});
     float* dW_t = reduce.weight_part(t);
     float* db_t = reduce.bias_part(t);
     for (int64_t n = n0; n < n1; n += g_max) {
       const int g = static_cast<int>(std::min<int64_t>(g_max, n1 - n));
       const int64_t cols = g * hw;
+      if (g == 1) {
+        // Per row tile: dW += dy_t (Cout, ct) * col_t^T;  dcol_t = W^T dy_t, added back to dx_n.
+        const float* dyn = dy.data() + n * Cout * hw;
+        float* dxn = dx ? dx->data() + n * x_img : nullptr;
+        if (dxn) std::fill(dxn, dxn + x_img, 0.f);
+        for (int r0 = 0; r0 < geo.out_height; r0 += tile) {
+          const int r1 = std::min(geo.out_height, r0 + tile);
+          const int64_t ct = int64_t(r1 - r0) * OW;
+          const float* dyt = dyn + int64_t(r0) * OW;
+          im2col_rows(geo, x.data() + n * x_img, r0, r1, col.data(), ct);
+          GemmArgs a;
+          a.trans_b = true, a.m = Cout, a.n = K, a.k = ct, a.lda = hw, a.ldb = ct, a.ldc = K;
+          a.beta = reduce.beta_for(t);
+          gemm(true, ctx.bf16, a, dyt, col.data(), dW_t);
+          if (db_t)
+            for (int o = 0; o < Cout; ++o)
+              for (int64_t p = 0; p < ct; ++p) db_t[o] += dyt[o * hw + p];
+          if (dxn) {
+            GemmArgs d;
+            d.trans_a = true, d.m = K, d.n = ct, d.k = Cout, d.lda = K, d.ldb = hw, d.ldc = ct;
+            gemm(true, ctx.bf16, d, L.W.data(), dyt, col.data(), w16);
+            col2im_add_rows(geo, col.data(), ct, r0, r1, dxn);
+          }
+        }
+        continue;
+      }
       for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
       const float* dyp = dy.data() + n * Cout * hw;
       if (g > 1) {
@@ -155,7 +206,7 @@ void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const T
       // dW (Cout, K) += dy (Cout, cols) * col^T (cols, K)
       GemmArgs a;
       a.trans_b = true, a.m = Cout, a.n = K, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = K;
-      a.beta = 1.f;
+      a.beta = reduce.beta_for(t);
       gemm(true, ctx.bf16, a, dyp, col.data(), dW_t);
       if (db_t)
         for (int o = 0; o < Cout; ++o)
@@ -164,9 +215,12 @@ void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const T
         // dcol (K, cols) = W^T (K, Cout) * dy (Cout, cols), then scattered back to the pixels.
         GemmArgs d;
         d.trans_a = true, d.m = K, d.n = cols, d.k = Cout, d.lda = K, d.ldb = cols, d.ldc = cols;
-        gemm(true, ctx.bf16, d, L.W.data(), dyp, col.data());
-        for (int k = 0; k < g; ++k)
-          col2im_add(geo, col.data() + k * hw, cols, dx->data() + (n + k) * x_img);
+        gemm(true, ctx.bf16, d, L.W.data(), dyp, col.data(), w16);
+        for (int k = 0; k < g; ++k) {
+          float* dxn = dx->data() + (n + k) * x_img;
+          std::fill(dxn, dxn + x_img, 0.f);
+          col2im_add(geo, col.data() + k * hw, cols, dxn);
+        }
       }
     }
   });
@@ -180,7 +234,7 @@ void Conv2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, C
   y->resize(output_shape(x.shape()));
   c->x = &x;
   if constexpr (std::is_same_v<T, float>) {
-    if (ctx.fast) return forward_fast(ctx, *this, x, y);
+    if (ctx.fast) return forward_fast(ctx, *this, x, y, c);
   }
   forward_reference(*this, x, y);
 }
@@ -190,7 +244,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
   TT_CHECK(c.x && dy.shape() == output_shape(c.x->shape()), "conv backward: dy ", dy.shape(),
            " does not match the forward output");
   if constexpr (std::is_same_v<T, float>) {
-    if (ctx.fast) return backward_fast(ctx, *this, *c.x, dy, dx);
+    if (ctx.fast) return backward_fast(ctx, *this, *c.x, dy, c, dx);
   }
   backward_reference(*this, *c.x, dy, dx);
 }

@@ -3,6 +3,7 @@
 // x: (N, Cin, H, W), y: (N, Cout, OH, OW), OH = (H + 2p - k) / s + 1.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "train/exec_context.h"
@@ -22,6 +23,7 @@ struct Conv2dT {
 
   struct Cache {
     const TensorT<T>* x = nullptr;  // the forward input, kept alive by the caller
+    std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by forward on the bf16 fast path
   };
 
   Shape output_shape(const Shape& x) const;

@@ -2,6 +2,7 @@
 
 #include <type_traits>
 
+#include "train/kernels/bf16_weights.h"
 #include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
 #include "train/kernels/image_group.h"
@@ -116,12 +117,14 @@ void backward_reference(ConvTranspose2dT<T>& L, const TensorT<T>& x, const Tenso
 }
 
 // col (Cout*k*k, cols) = W^T x, then col2im into y; images grouped as in Conv2d.
-void forward_fast(ExecContext& ctx, const ConvTranspose2dT<float>& L, const Tensor& x, Tensor* y) {
+void forward_fast(ExecContext& ctx, const ConvTranspose2dT<float>& L, const Tensor& x, Tensor* y,
+                  ConvTranspose2dT<float>::Cache* c) {
+  if (ctx.bf16) refresh_bf16_copy(ctx, L.W, &c->W_bf16);
+  const Bf16Operands w16{ctx.bf16 ? c->W_bf16.data() : nullptr, nullptr};
   const Shape xs = x.shape(), ys = y->shape();
   const ConvGeometry geo = adjoint_geometry(L, xs, ys);
   const int64_t R = geo.rows(), hw = geo.cols(), y_img = int64_t(ys[1]) * ys[2] * ys[3];
   const int Cin = L.in_channels;
-  y->zero();
   ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int t) {
     const int g_max = image_group_size(hw, n1 - n0);
     Tensor& col = ctx.scratch(t, 0);
@@ -138,9 +141,10 @@ void forward_fast(ExecContext& ctx, const ConvTranspose2dT<float>& L, const Tens
       }
       GemmArgs a;
       a.trans_a = true, a.m = R, a.n = cols, a.k = Cin, a.lda = R, a.ldb = cols, a.ldc = cols;
-      gemm(true, ctx.bf16, a, L.W.data(), xp, col.data());
+      gemm(true, ctx.bf16, a, L.W.data(), xp, col.data(), w16);
       for (int k = 0; k < g; ++k) {
         float* yn = y->data() + (n + k) * y_img;
+        std::fill(yn, yn + y_img, 0.f);  // zeroed by the thread that owns the image
         col2im_add(geo, col.data() + k * hw, cols, yn);
         if (L.has_bias)
           for (int o = 0; o < ys[1]; ++o)
@@ -151,7 +155,8 @@ void forward_fast(ExecContext& ctx, const ConvTranspose2dT<float>& L, const Tens
 }
 
 void backward_fast(ExecContext& ctx, ConvTranspose2dT<float>& L, const Tensor& x, const Tensor& dy,
-                   Tensor* dx) {
+                   const ConvTranspose2dT<float>::Cache& c, Tensor* dx) {
+  const Bf16Operands w16{ctx.bf16 ? c.W_bf16.data() : nullptr, nullptr};
   const Shape xs = x.shape(), ys = dy.shape();
   const ConvGeometry geo = adjoint_geometry(L, xs, ys);
   const int64_t R = geo.rows(), hw = geo.cols(), y_img = int64_t(ys[1]) * ys[2] * ys[3];
@@ -181,13 +186,13 @@ void backward_fast(ExecContext& ctx, ConvTranspose2dT<float>& L, const Tensor& x
       // dW (Cin, R) += x (Cin, cols) * col^T (cols, R)
       GemmArgs a;
       a.trans_b = true, a.m = Cin, a.n = R, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = R;
-      a.beta = 1.f;
+      a.beta = reduce.beta_for(t);
       gemm(true, ctx.bf16, a, buf.data(), col.data(), dW_t);
       if (dx) {
         // dx (Cin, cols) = W (Cin, R) * col (R, cols)
         GemmArgs d;
         d.m = Cin, d.n = cols, d.k = R, d.lda = R, d.ldb = cols, d.ldc = cols;
-        gemm(true, ctx.bf16, d, L.W.data(), col.data(), buf.data());
+        gemm(true, ctx.bf16, d, L.W.data(), col.data(), buf.data(), w16);
         scatter_images(buf.data(), int(n), g, Cin, hw, dx->data());
       }
     }
@@ -203,7 +208,7 @@ void ConvTranspose2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT
   y->resize(output_shape(x.shape()));
   c->x = &x;
   if constexpr (std::is_same_v<T, float>) {
-    if (ctx.fast) return forward_fast(ctx, *this, x, y);
+    if (ctx.fast) return forward_fast(ctx, *this, x, y, c);
   }
   forward_reference(*this, x, y);
 }
@@ -214,7 +219,7 @@ void ConvTranspose2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const
   TT_CHECK(c.x && dy.shape() == output_shape(c.x->shape()), "deconv backward: dy ", dy.shape(),
            " does not match the forward output");
   if constexpr (std::is_same_v<T, float>) {
-    if (ctx.fast) return backward_fast(ctx, *this, *c.x, dy, dx);
+    if (ctx.fast) return backward_fast(ctx, *this, *c.x, dy, c, dx);
   }
   backward_reference(*this, *c.x, dy, dx);
 }

@@ -4,6 +4,7 @@
 // x: (N, Cin, H, W), y: (N, Cout, OH, OW), OH = (H - 1) s - 2p + k + output_padding.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "train/exec_context.h"
@@ -24,6 +25,7 @@ struct ConvTranspose2dT {
 
   struct Cache {
     const TensorT<T>* x = nullptr;
+    std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by forward on the bf16 fast path
   };
 
   Shape output_shape(const Shape& x) const;

@@ -2,6 +2,7 @@
 
 #include <type_traits>
 
+#include "train/kernels/bf16_weights.h"
 #include "train/kernels/gemm.h"
 
 namespace transteleop {
@@ -34,12 +35,17 @@ void LinearT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, C
   y->resize({N, out_features});
   c->x = &x;
   const bool fast = ctx.fast && std::is_same_v<T, float>;
+  const bool bf16 = fast && ctx.bf16;
+  if constexpr (std::is_same_v<T, float>) {
+    if (bf16) refresh_bf16_copy(ctx, W, &c->W_bf16);
+  }
   ctx.pool->parallel_for(out_features, [&](int64_t o0, int64_t o1, int) {
     // y[:, o0:o1] = x (N, in) * W[o0:o1]^T
     GemmArgs a;
     a.trans_b = true, a.m = N, a.n = o1 - o0, a.k = in_features;
     a.lda = in_features, a.ldb = in_features, a.ldc = out_features;
-    gemm(fast, ctx.bf16, a, x.data(), W.data() + o0 * in_features, y->data() + o0);
+    gemm(fast, ctx.bf16, a, x.data(), W.data() + o0 * in_features, y->data() + o0,
+         Bf16Operands{nullptr, bf16 ? c->W_bf16.data() + o0 * in_features : nullptr});
     if (has_bias)
       for (int n = 0; n < N; ++n)
         for (int64_t o = o0; o < o1; ++o) (*y)[int64_t(n) * out_features + o] += b[o];
@@ -70,7 +76,8 @@ void LinearT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
     GemmArgs a;
     a.m = N, a.n = i1 - i0, a.k = out_features;
     a.lda = out_features, a.ldb = in_features, a.ldc = in_features;
-    gemm(fast, ctx.bf16, a, dy.data(), W.data() + i0, dx->data() + i0);
+    gemm(fast, ctx.bf16, a, dy.data(), W.data() + i0, dx->data() + i0,
+         Bf16Operands{nullptr, fast && ctx.bf16 ? c.W_bf16.data() + i0 : nullptr});
   }, 16);
 }
 

@@ -1,6 +1,7 @@
 // Fully connected layer. y = x W^T + b.  x: (N, in), y: (N, out).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "train/exec_context.h"
@@ -20,6 +21,7 @@ struct LinearT {
 
   struct Cache {
     const TensorT<T>* x = nullptr;
+    std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by forward on the bf16 fast path
   };
 
   void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) const;

@@ -23,17 +23,32 @@ void activation_forward(ExecContext& ctx, Activation a, Tensor* y) {
   }
 }
 
-void activation_backward(ExecContext& ctx, Activation a, const Tensor& y, Tensor* g) {
+namespace {
+// BN followed by act as one pass when act is a (leaky) ReLU; true if act was fused.
+bool bn_forward_fused(ExecContext& ctx, BatchNorm& bn, Activation act, Tensor* y, BatchNorm::Cache* c) {
+  const bool fuse = act == Activation::kNone || act == Activation::kReLU || act == Activation::kLeakyReLU;
+  const float slope = act == Activation::kReLU ? 0.f : act == Activation::kLeakyReLU ? 0.2f : 1.f;
+  bn.forward(ctx, *y, y, c, fuse ? slope : 1.f);  // in place: BN keeps xhat itself
+  return fuse;
+}
+}  // namespace
+
+const Tensor& activation_backward(ExecContext& ctx, Activation a, const Tensor& y, const Tensor& dy,
+                                  Tensor* g) {
   switch (a) {
     case Activation::kNone:
-      return;
+      return dy;
     case Activation::kReLU:
-      return ReLU{}.backward(ctx, *g, ReLU::Cache{&y}, g);
+      ReLU{}.backward(ctx, dy, ReLU::Cache{&y}, g);
+      return *g;
     case Activation::kLeakyReLU:
-      return LeakyReLU(0.2).backward(ctx, *g, LeakyReLU::Cache{&y}, g);
+      LeakyReLU(0.2).backward(ctx, dy, LeakyReLU::Cache{&y}, g);
+      return *g;
     case Activation::kTanh:
-      return Tanh{}.backward(ctx, *g, Tanh::Cache{&y}, g);
+      Tanh{}.backward(ctx, dy, Tanh::Cache{&y}, g);
+      return *g;
   }
+  return dy;
 }
 
 std::vector<ParamRef> with_prefix(const std::string& prefix, std::vector<ParamRef> params) {
@@ -60,20 +75,22 @@ const Tensor& ConvBlock::forward(ExecContext& ctx, const Tensor& x) {
     in = &padded_;
   }
   conv.forward(ctx, *in, &out_, &conv_cache_);
-  if (has_bn) bn.forward(ctx, out_, &out_, &bn_cache_);  // in place: BN keeps xhat itself
-  activation_forward(ctx, act, &out_);
+  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
   return out_;
 }
 
 void ConvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  grad_.copy_from(dy);
-  activation_backward(ctx, act, out_, &grad_);
-  if (has_bn) bn.backward(ctx, grad_, bn_cache_, &grad_);
+  // No copy of dy: the activation's backward reads dy and writes grad_, BN works in place.
+  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
+  if (has_bn) {
+    bn.backward(ctx, *g, bn_cache_, &grad_);
+    g = &grad_;
+  }
   if (pad.pad > 0) {
-    conv.backward(ctx, grad_, conv_cache_, dx ? &dpadded_ : nullptr);
+    conv.backward(ctx, *g, conv_cache_, dx ? &dpadded_ : nullptr);
     if (dx) pad.backward(ctx, dpadded_, pad_cache_, dx);
   } else {
-    conv.backward(ctx, grad_, conv_cache_, dx);
+    conv.backward(ctx, *g, conv_cache_, dx);
   }
 }
 
@@ -94,16 +111,17 @@ DeconvBlock::DeconvBlock(int cin, int cout, int kernel, int stride, int p, int o
 
 const Tensor& DeconvBlock::forward(ExecContext& ctx, const Tensor& x) {
   deconv.forward(ctx, x, &out_, &deconv_cache_);
-  if (has_bn) bn.forward(ctx, out_, &out_, &bn_cache_);
-  activation_forward(ctx, act, &out_);
+  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
   return out_;
 }
 
 void DeconvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  grad_.copy_from(dy);
-  activation_backward(ctx, act, out_, &grad_);
-  if (has_bn) bn.backward(ctx, grad_, bn_cache_, &grad_);
-  deconv.backward(ctx, grad_, deconv_cache_, dx);
+  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
+  if (has_bn) {
+    bn.backward(ctx, *g, bn_cache_, &grad_);
+    g = &grad_;
+  }
+  deconv.backward(ctx, *g, deconv_cache_, dx);
 }
 
 std::vector<ParamRef> DeconvBlock::params() {
@@ -122,16 +140,17 @@ LinearBlock::LinearBlock(int in, int out, bool batch_norm, Activation a)
 
 const Tensor& LinearBlock::forward(ExecContext& ctx, const Tensor& x) {
   fc.forward(ctx, x, &out_, &fc_cache_);
-  if (has_bn) bn.forward(ctx, out_, &out_, &bn_cache_);
-  activation_forward(ctx, act, &out_);
+  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
   return out_;
 }
 
 void LinearBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  grad_.copy_from(dy);
-  activation_backward(ctx, act, out_, &grad_);
-  if (has_bn) bn.backward(ctx, grad_, bn_cache_, &grad_);
-  fc.backward(ctx, grad_, fc_cache_, dx);
+  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
+  if (has_bn) {
+    bn.backward(ctx, *g, bn_cache_, &grad_);
+    g = &grad_;
+  }
+  fc.backward(ctx, *g, fc_cache_, dx);
 }
 
 std::vector<ParamRef> LinearBlock::params() {

@@ -25,9 +25,12 @@ namespace transteleop {
 
 enum class Activation { kNone, kReLU, kLeakyReLU, kTanh };
 
-// Applies the activation in place on y; its backward in place on the gradient g.
+// Applies the activation in place on y.
 void activation_forward(ExecContext& ctx, Activation a, Tensor* y);
-void activation_backward(ExecContext& ctx, Activation a, const Tensor& y, Tensor* g);
+// The gradient before the activation, given y = act(x) and dy: written into *g and returned, or,
+// for kNone, dy itself is returned (no copy). g may alias dy.
+const Tensor& activation_backward(ExecContext& ctx, Activation a, const Tensor& y, const Tensor& dy,
+                                  Tensor* g);
 
 struct ConvBlock {
   ConvBlock(int reflect_pad, int cin, int cout, int kernel, int stride, int pad, bool conv_bias,

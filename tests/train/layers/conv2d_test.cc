@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/train/grad_check.h"
+#include "train/kernels/im2col.h"
 
 namespace transteleop {
 namespace {
@@ -92,6 +93,47 @@ TEST(Conv2dTest, Bf16PathIsCloseToFp32) {
   const double d = testing::max_rel_diff(y16, y32);
   EXPECT_LT(d, 2e-2);
   EXPECT_GT(d, 0);  // bf16 really was used
+}
+
+// A lowering too large for cache (the 7x7 output conv's shape: K = 32*49 = 1568) is done in row
+// tiles, the last one partial; fp32 fast path against the direct loops, bf16 close to fp32, in
+// the forward and both backward products.
+TEST(Conv2dTest, TiledLargeLoweringMatchesReference) {
+  ThreadPool pool(2);
+  ExecContext fast(&pool), ref(&pool), bf16(&pool);
+  ref.fast = false;
+  bf16.bf16 = true;
+  Rng rng(4);
+  Conv2d L(32, 2, 7, 1, 0, true);
+  L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
+  L.b = tensor_cast<float>(random_tensor(L.b.shape(), &rng));
+  Tensor x = tensor_cast<float>(random_tensor({3, 32, 41, 37}, &rng));
+  const Shape ys = L.output_shape(x.shape());
+  const ConvGeometry geo{32, 41, 37, 7, 1, 0, ys[2], ys[3]};
+  const int tile = im2col_tile_rows(geo);
+  ASSERT_LT(tile, ys[2]) << "the shape must need several tiles";
+  ASSERT_NE(ys[2] % tile, 0) << "the last tile must be partial";
+  Tensor dy = tensor_cast<float>(random_tensor(ys, &rng));
+  Tensor y[3], dx[3], dW[3], db[3];
+  ExecContext* ctxs[3] = {&fast, &ref, &bf16};
+  for (int i = 0; i < 3; ++i) {
+    Conv2d::Cache c;
+    L.dW.zero();
+    L.db.zero();
+    L.forward(*ctxs[i], x, &y[i], &c);
+    L.backward(*ctxs[i], dy, c, &dx[i]);
+    dW[i] = L.dW;
+    db[i] = L.db;
+  }
+  EXPECT_LT(testing::max_rel_diff(y[0], y[1]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(dx[0], dx[1]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(dW[0], dW[1]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(db[0], db[1]), 1e-5);
+  for (const auto& [a, b] : {std::pair{&y[2], &y[0]}, {&dx[2], &dx[0]}, {&dW[2], &dW[0]}}) {
+    const double d = testing::max_rel_diff(*a, *b);
+    EXPECT_LT(d, 2e-2);
+    EXPECT_GT(d, 0);  // bf16 really was used
+  }
 }
 
 }  // namespace
