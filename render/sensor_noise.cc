@@ -22,10 +22,13 @@ class NormalSource {
       has_spare_ = false;
       return spare_;
     }
+    // Both coordinates from one engine output: two 24-bit uniforms (float resolution is plenty
+    // for a noise model), halving the engine calls.
     double x, y, s;
     do {
-      x = 2.0 * uniform01(rng_) - 1.0;
-      y = 2.0 * uniform01(rng_) - 1.0;
+      const uint64_t bits = (*rng_)();
+      x = static_cast<double>(bits >> 40) * 0x1.0p-23 - 1.0;
+      y = static_cast<double>((bits >> 16) & 0xFFFFFFu) * 0x1.0p-23 - 1.0;
       s = x * x + y * y;
     } while (s >= 1.0 || s == 0.0);
     const double scale = std::sqrt(-2.0 * std::log(s) / s);
@@ -168,6 +171,7 @@ void apply_sensor_noise(const SensorNoiseOptions& o, const CameraIntrinsics& k, 
   // 2-3: Gaussian noise, then quantization, over the foreground in raster order; the foreground
   // list (clean) also serves the holes.
   std::vector<int> foreground_index;
+  foreground_index.reserve(depth.total());
   NormalSource normal(rng);
   const double inverse_step = o.quantization_quadratic_mm_per_m2 * 1e-6;  // 1/mm
   for (int r = 0; r < depth.rows; ++r) {
