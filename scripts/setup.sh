@@ -71,7 +71,8 @@ fi
 # --- build --------------------------------------------------------------------------------------
 if ((build)); then
   if ((asan)); then
-    dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DTT_SANITIZE=ON)
+    # -O1 -g1: quick to compile, fast enough to run, file:line in sanitizer reports.
+    dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1 -g1" -DTT_SANITIZE=ON)
   else
     dir=build; flags=(-DCMAKE_BUILD_TYPE=Release)
   fi
