@@ -282,11 +282,13 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
   shard_plan.origin = pair_origin_name(PairOrigin::kRecording);
   shard_plan.generator_config = config.yaml_text + source;
   shard_plan.write.deflate_level = config.deflate_level;
+  RunOptions run_options = options;
+  run_options.label = "import";
   return run_shards(shard_plan,
                     [shared]() -> std::unique_ptr<PairMaker> {
                       return std::make_unique<BigHandPairMaker>(shared);
                     },
-                    out_dir, options);
+                    out_dir, run_options);
 }
 
 }  // namespace transteleop

@@ -20,7 +20,7 @@
 // Import config (YAML, strict):
 //   frames_per_shard: 1000
 //   split: {fractions: {train: 0.9, val: 0.05, test: 0.05}}   # or ranges, over the shards
-//   deflate_level: 4
+//   deflate_level: 1
 //   camera: {fx_px: 475.066, fy_px: 475.066, cx_px: 315.945, cy_px: 245.287,
 //            width_px: 640, height_px: 480}                    # the recording's intrinsics
 //   robot: {model: builtin:shadow_e_right, package_paths: [], mapping: <file>}   # required mapping
@@ -57,7 +57,7 @@ struct BigHandImportConfig {
   std::string yaml_text, origin, base_dir;
   int64_t frames_per_shard = 1000;
   SplitSpec split;
-  int deflate_level = 4;
+  int deflate_level = 1;
   CameraIntrinsics camera = sr300_depth_intrinsics();
   std::string robot_model = "builtin:shadow_e_right";
   std::vector<std::string> package_paths;

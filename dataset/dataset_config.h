@@ -7,7 +7,7 @@
 //     fractions: {train: 0.75, val: 0.125, test: 0.125}
 //     # ranges: {train: [0, 6], val: [6, 7], test: [7, 8]}   # [begin, end) shard indices
 //   max_attempts: 20              # candidates per slot before the run fails
-//   deflate_level: 4              # 0..9
+//   deflate_level: 1              # 0..9
 //   robot:
 //     model: builtin:shadow_e_right   # or a URDF path
 //     package_paths: []               # where package:// URIs of a URDF are found
@@ -49,7 +49,7 @@ struct DatasetConfig {
   int64_t samples_per_shard = 100;
   ShardRange split_ranges[3];  // train, val, test: a partition of [0, num_shards) in this order
   int max_attempts = 20;
-  int deflate_level = 4;
+  int deflate_level = 1;
 
   std::string robot_model = "builtin:shadow_e_right";
   std::vector<std::string> package_paths;  // resolved

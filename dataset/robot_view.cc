@@ -88,6 +88,18 @@ RobotViewStatus RobotViewMaker::make(
   t = Clock::now();
   forward_kinematics(m.robot, result_.q, &link_poses_);
   robot_mesh_instances(m.robot, link_poses_, Eigen::Isometry3d::Identity(), &instances_);
+  // llvmpipe pays a fixed cost per draw call, and the robot has one instance per link visual:
+  // draw them as one mesh, vertices moved to the world here.
+  merged_.vertices.clear();
+  merged_.triangles.clear();
+  for (const MeshInstance& instance : instances_) {
+    const int base = int(merged_.vertices.size());
+    for (const Eigen::Vector3f& v : instance.mesh->vertices)
+      merged_.vertices.push_back(instance.T_world_mesh * v);
+    for (const Eigen::Vector3i& t : instance.mesh->triangles)
+      merged_.triangles.push_back(t + Eigen::Vector3i::Constant(base));
+  }
+  const std::vector<MeshInstance> merged = {MeshInstance{&merged_, Eigen::Isometry3f::Identity()}};
   keypoints_world_.resize(m.keypoint_order.size());
   for (size_t k = 0; k < m.keypoint_order.size(); ++k) {
     const RobotPoint& point = m.mapping.keypoints[size_t(m.keypoint_order[k])];
@@ -104,7 +116,7 @@ RobotViewStatus RobotViewMaker::make(
     times->add("robot_render", seconds_since(t));
     return RobotViewStatus::kCropFailed;
   }
-  renderer_->render_mm(m.camera, instances_, window, &depth_mm_);
+  renderer_->render_mm(m.camera, merged, window, &depth_mm_);
   times->add("robot_render", seconds_since(t));
 
   // 4. Crop around the keypoints.

@@ -76,6 +76,7 @@ class RobotViewMaker {
   RetargetResult result_;
   LinkPoses link_poses_;
   std::vector<MeshInstance> instances_;
+  TriangleMesh merged_;  // every visual in world coordinates: one draw call instead of ~50
   std::vector<Eigen::Vector3d> keypoints_world_;
   std::vector<Eigen::Vector2d> keypoints_px_;
   cv::Mat1f depth_mm_;

@@ -244,7 +244,7 @@ RunReport run_shards(const ShardPlan& plan, const PairMakerFactory& make_maker,
   };
 
   try {
-    ProgressBar progress("generate", total, "pairs", log, log ? options.progress : ProgressStyle::kSilent);
+    ProgressBar progress(options.label, total, "pairs", log, log ? options.progress : ProgressStyle::kSilent);
     std::unique_ptr<ShardWriter> writer;
     RejectCounts shard_rejected;
     for (int64_t g = 0; g < total; ++g) {

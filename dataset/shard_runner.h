@@ -80,6 +80,7 @@ struct RunOptions {
   int threads = 1;     // worker threads (the calling thread writes)
   ProgressStyle progress = ProgressStyle::kAuto;
   FILE* log = stderr;  // progress and per-shard notes; nullptr: silent
+  std::string label = "generate";  // the progress bar's label
 };
 
 struct RunReport {

@@ -22,7 +22,7 @@ namespace transteleop {
 
 struct ShardWriteOptions {
   // zlib level of the deflate filter, 0..9 (0: no deflate; shuffle and Fletcher32 stay on).
-  int deflate_level = 4;
+  int deflate_level = 1;
 };
 
 // Where a shard's data lives until it is complete.

@@ -9,7 +9,7 @@ samples_per_shard: 1000
 split:
   fractions: {train: 0.9, val: 0.05, test: 0.05}
 max_attempts: 20
-deflate_level: 4
+deflate_level: 1     # 1: 17.5 KB/pair; 4: 17.0 KB/pair and 1.4x slower to write (bench/dataset)
 
 robot:
   model: builtin:shadow_e_right
