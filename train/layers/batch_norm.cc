@@ -26,6 +26,22 @@ std::vector<ParamRefT<T>> BatchNormT<T>::buffers() {
 }
 
 namespace {
+// Row reductions in double with 16 independent partial sums: vectorisable (a single accumulator
+// is a serial dependency chain the compiler may not reorder), and as accurate as one double sum
+// for the whole-network comparison with PyTorch (float partials were measurably worse).
+constexpr int kLanes = 16;
+template <typename T, typename F>
+double row_sum(int64_t n, F&& f) {
+  double lanes[kLanes] = {};
+  int64_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (int l = 0; l < kLanes; ++l) lanes[l] += f(i + l);
+  double s = 0;
+  for (int l = 0; l < kLanes; ++l) s += lanes[l];
+  for (; i < n; ++i) s += f(i);
+  return s;
+}
+
 // x viewed as (N, C, S): S = H*W for maps, 1 for features.
 int64_t spatial(const Shape& s) {
   int64_t n = 1;
@@ -56,13 +72,13 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
         double sum = 0;
         for (int n = 0; n < N; ++n) {
           const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
-          for (int64_t i = 0; i < S; ++i) sum += xp[i];
+          sum += row_sum<T>(S, [&](int64_t i) { return xp[i]; });
         }
         mean = sum / M;
         double sq = 0;
         for (int n = 0; n < N; ++n) {
           const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
-          for (int64_t i = 0; i < S; ++i) sq += (xp[i] - mean) * (xp[i] - mean);
+          sq += row_sum<T>(S, [&](int64_t i) { return (xp[i] - mean) * (xp[i] - mean); });
         }
         var = sq / M;
         running_mean[ch] = T((1 - momentum) * running_mean[ch] + momentum * mean);
@@ -101,11 +117,10 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
     for (int64_t ch = c0; ch < c1; ++ch) {
       double sum_dy = 0, sum_dy_xhat = 0;
       for (int n = 0; n < N; ++n) {
-        const int64_t off = (int64_t(n) * channels + ch) * S;
-        for (int64_t i = 0; i < S; ++i) {
-          sum_dy += dy[off + i];
-          sum_dy_xhat += dy[off + i] * c.xhat[off + i];
-        }
+        const T* d = dy.data() + (int64_t(n) * channels + ch) * S;
+        const T* xh = c.xhat.data() + (int64_t(n) * channels + ch) * S;
+        sum_dy += row_sum<T>(S, [&](int64_t i) { return d[i]; });
+        sum_dy_xhat += row_sum<T>(S, [&](int64_t i) { return double(d[i]) * xh[i]; });
       }
       dgamma[ch] += T(sum_dy_xhat);
       dbeta[ch] += T(sum_dy);
