@@ -6,8 +6,8 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "render/joint_values.h"
@@ -76,17 +76,24 @@ bool balanced_json(const std::string& json) {
   return stack.empty() && !in_string;
 }
 
-// The "position_m" of the named link in the printed JSON.
+// The "position_m" of the named link in the printed JSON (a plain search: std::regex trips
+// GCC 12's -Wmaybe-uninitialized in sanitizer builds).
 Eigen::Vector3d printed_position(const std::string& json, const std::string& link) {
-  const std::regex pattern("\\{\"name\": \"" + link +
-                           "\", \"parent_joint\": [^\\n]*\\n\\s*\"position_m\": \\[([^,]+), "
-                           "([^,]+), ([^\\]]+)\\]");
-  std::smatch m;
-  if (!std::regex_search(json, m, pattern)) {
+  const size_t entry = json.find("{\"name\": \"" + link + "\", \"parent_joint\"");
+  const std::string key = "\"position_m\": [";
+  const size_t position = entry == std::string::npos ? entry : json.find(key, entry);
+  if (position == std::string::npos) {
     ADD_FAILURE() << "no position for link " << link;
     return Eigen::Vector3d::Constant(std::nan(""));
   }
-  return Eigen::Vector3d(std::stod(m[1]), std::stod(m[2]), std::stod(m[3]));
+  const char* p = json.c_str() + position + key.size();
+  Eigen::Vector3d v;
+  for (int k = 0; k < 3; ++k) {
+    char* end = nullptr;
+    v[k] = std::strtod(p, &end);
+    p = end + 1;  // past the comma (or the closing bracket)
+  }
+  return v;
 }
 
 TEST(ModelInfo, PrintsJointsAndLinkPosesAtTheGivenJoints) {
