@@ -79,8 +79,8 @@ struct PalmFrameMapping {
   BigHandKeypoint radial_to = BigHandKeypoint::kIMCP;
 };
 
-// value(lower_dof) <= value(upper_dof), as the penalty  weight * max(0, q_lower - q_upper)  (a
-// residual in rad) plus a projection after the solve (q_lower = min(q_lower, q_upper)).
+// value(lower_dof) <= value(upper_dof), enforced exactly by the solver (retarget_solver.h: an
+// active constraint ties the two joints). A joint can be in one coupling only.
 struct JointCoupling {
   int lower_dof = -1;  // e.g. rh_FFJ1
   int upper_dof = -1;  // e.g. rh_FFJ2
@@ -113,6 +113,13 @@ struct CollisionSettings {
   std::vector<CollisionCapsule> capsules;
   // The capsule pairs that are checked: (i, j), i < j, capsules i and j in different groups.
   std::vector<std::pair<int, int>> pairs;
+  // The same pairs by group pair (ga < gb): indices into `pairs`. The solver has one residual per
+  // group pair (retarget_cost.h).
+  struct GroupPair {
+    int group_a = 0, group_b = 0;
+    std::vector<int> pairs;
+  };
+  std::vector<GroupPair> group_pairs;
 };
 
 struct FixedJoint {
@@ -135,7 +142,6 @@ struct HandMapping {
   // overrides applied (e.g. the release limits of the Shadow hand, narrower than the URDF's).
   Eigen::VectorXd lower_limits, upper_limits;
   std::vector<JointCoupling> couplings;
-  double coupling_weight = 1.0;  // per rad
   CollisionSettings collision;
   std::vector<std::string> output_joint_names;  // order of RetargetResult::joints
   std::vector<int> output_dofs;                 // the same joints as q indices

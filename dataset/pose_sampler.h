@@ -18,7 +18,8 @@
 //      and PIP flexion get  curl_noise_rad c + finger_noise_rad z_f  (and DIP 2/3 of it), plus
 //      joint_noise_rad N(0, 1) per joint. Abductions get abduction_noise_rad N(0, 1), the four
 //      thumb DoFs thumb_noise_rad N(0, 1).
-//   3. clamp into the anatomical limits (hand_pose.h).
+//   3. long-finger MCP flexion below min_mcp_flexion_rad is reflected above it; then everything
+//      is clamped into the anatomical limits (hand_pose.h).
 //   4. wrist: flexion, deviation, roll ~ uniform in their ranges (see HandSample).
 //   5. scale ~ U(scale range); camera mount = nominal + U(-jitter, jitter) per parameter.
 #pragma once
@@ -62,6 +63,10 @@ struct PoseSamplerConfig {
   double joint_noise_rad = 0.06;       // independent per flexion joint
   double abduction_noise_rad = 0.05;
   double thumb_noise_rad = 0.10;
+  // The least MCP flexion of the long fingers after the noise (a flexion below it is reflected
+  // above it): the anatomical range goes to -0.35 rad (hyperextension), but relaxed hands are
+  // rarely hyperextended and robot hands rarely can be (the Shadow's J3 starts at 0).
+  double min_mcp_flexion_rad = -0.05;
   // Hand orientation relative to the forearm, radians (see HandSample for the axes).
   ValueRange wrist_flexion_rad{-0.5, 0.5};
   ValueRange wrist_deviation_rad{-0.25, 0.25};
@@ -79,7 +84,7 @@ struct PoseSamplerConfig {
 // Reads a `pose_sampler` section of a dataset config; absent keys keep the defaults above:
 //   prototypes: {open: 1.0, fist: 2.0, ...}      # weights by name; unnamed ones keep 1
 //   blend_probability, curl_noise_rad, finger_noise_rad, neighbour_correlation,
-//   joint_noise_rad, abduction_noise_rad, thumb_noise_rad: numbers
+//   joint_noise_rad, abduction_noise_rad, thumb_noise_rad, min_mcp_flexion_rad: numbers
 //   wrist: {flexion_rad: [lo, hi], deviation_rad: [lo, hi], roll_rad: [lo, hi]}
 //   scale: [lo, hi]
 //   camera: {distance_m, elevation_rad, azimuth_rad, roll_rad, target_m: [x, y, z],

@@ -1,73 +1,59 @@
-// The retargeting objective as one Ceres cost function with analytic Jacobians
-// (render/kinematics.h point_jacobian / direction_jacobian): forward kinematics runs once per
-// evaluation and every term reads the same link poses.
+// The retargeting objective as Ceres cost functions with analytic Jacobians
+// (render/kinematics.h point_jacobian / direction_jacobian), on the parameter blocks of
+// retarget_parameters.h (the free joint coordinates; the limits and couplings are the solver's,
+// retarget_solver.h). Ceres minimizes 1/2 sum r^2 over the residuals:
 //
-// Parameters: one block x of the free coordinates (every dof of the model except the mapping's
-// fixed joints, in model order; 22 for the Shadow hand); q = q_template with x written into the
-// free coordinates.
-//
-// Residuals, in this order (Ceres minimizes 1/2 sum r^2):
-//   position goals   (3 each)  w (p(q) - g(q)),         g = anchor + offset  (retarget_goals.h)
-//                               with anchor = base(q) (kMoving) or base(q_neutral) (kFixed);
-//                               J = w (J_p - J_base) or w J_p
-//   direction goals  (3 each)  w (R_palm_link(q) a - d*),  J = w direction_jacobian
-//   couplings        (1 each)  w_c max(0, q_lo - q_hi),     J = +-w_c where active
-//   collision pairs  (1 each)  sqrt(w_col) max(0, m - gap(q)), gap = |c_a - c_b| - r_a - r_b with
-//                               c_a, c_b the closest points of the two capsule axes (at a minimum
-//                               of the segment distance its derivative through the closest-point
-//                               parameters vanishes, so J = -sqrt(w_col) n^T (J_ca - J_cb),
-//                               n = (c_a - c_b) / |c_a - c_b|)
-// All positions are in the palm link's frame: the residuals are expressed relative to the palm,
-// so a moving palm (non-fixed wrist) would not shift the goals.
+// RetargetGoalCost, forward kinematics once per evaluation:
+//   position goals   (3 each)  w (p(q) - g(q)),  g = anchor + offset  (retarget_goals.h), with
+//                               anchor = base(q) (kMoving) or base(q_neutral) (kFixed);
+//                               dr/dq = w (J_p - J_base) or w J_p
+//   direction goals  (3 each)  w (R_palm_link(q) a - d*),  dr/dq = w J_dir
+// RetargetCollisionCost, per capsule pair i the penalty residual
+//   p_i = sqrt(w_col) max(0, m - gap_i(q)),  gap = |c_a - c_b| - r_a - r_b, c_a, c_b the closest
+//   points of the two capsule axes. At a minimum of the segment distance its derivative through
+//   the closest-point parameters vanishes (or they sit on a segment end and stay there), so
+//   dgap/dq = n^T (J_ca - J_cb) with n = (c_a - c_b) / |c_a - c_b| and the points held fixed.
+//   The residuals are one per group pair (thumb / index, ...), r_G = sqrt(sum_i in G p_i^2), with
+//   dr_G = sum_i p_i dp_i / r_G (0 where r_G = 0): the cost 1/2 sum r_G^2 = 1/2 sum p_i^2 is the
+//   per-pair one, in 10 rows instead of 90 for the Shadow hand (rarely more than one pair of a
+//   group pair is active at once, so Gauss-Newton loses next to nothing).
+// Positions and directions are in the palm link's frame; every joint between the root and the
+// palm must be fixed (checked), so R_palm_root does not depend on x.
 #pragma once
 
 #include <ceres/cost_function.h>
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "dataset/hand_mapping.h"
 #include "dataset/retarget_goals.h"
+#include "dataset/retarget_parameters.h"
 #include "render/kinematics.h"
 #include "render/robot_model.h"
 
 namespace transteleop {
 
-// Which terms the cost function holds (the gradient tests check each kind alone).
-struct RetargetCostTerms {
+// Throws Error naming the joint when a joint between the root and the palm link is not fixed.
+void check_palm_is_fixed(const RobotModel& model, const HandMapping& mapping);
+
+// Which goal kinds the cost holds (the gradient tests check each kind alone).
+struct RetargetGoalTerms {
   bool positions = true;
   bool directions = true;
-  bool couplings = true;
-  bool collisions = true;
 };
 
-class RetargetCost : public ceres::CostFunction {
+class RetargetGoalCost : public ceres::CostFunction {
  public:
-  // `model` and `mapping` must outlive the cost. The residual count is fixed here; the goals,
-  // the collision weight and the fixed coordinates change between solves without rebuilding.
-  RetargetCost(const RobotModel& model, const HandMapping& mapping,
-               const RetargetReference& reference, RetargetCostTerms terms = {});
+  // Everything passed in must outlive the cost. Goals start at zero offsets / +z directions.
+  RetargetGoalCost(const RobotModel& model, const HandMapping& mapping,
+                   const RetargetReference& reference, const RetargetParameters& parameters,
+                   RetargetGoalTerms terms = {});
 
-  // The goals the next evaluations use (copied).
-  void set_goals(const RetargetGoals& goals);
-  // 0 switches the collision residuals off (they stay in the problem as zeros).
-  void set_collision_weight(double weight) { collision_weight_ = weight; }
-  double collision_weight() const { return collision_weight_; }
-
-  int num_free() const { return static_cast<int>(free_dofs_.size()); }
-  const std::vector<int>& free_dofs() const { return free_dofs_; }
-  // q (n_dof) <-> x (num_free): the fixed coordinates come from the template (fixed joints at
-  // their values).
-  Eigen::VectorXd q_from_free(const double* x) const;
-  void free_from_q(const Eigen::VectorXd& q, double* x) const;
-
-  // What each residual row is, e.g. "index.ITIP position x", for messages and tests.
+  void set_goals(const RetargetGoals& goals);  // copied
+  // "index.ITIP position x", ... one per residual row.
   std::vector<std::string> residual_names() const;
-  // Index ranges of the term kinds in the residual vector.
-  int position_begin() const { return 0; }
-  int direction_begin() const { return direction_begin_; }
-  int coupling_begin() const { return coupling_begin_; }
-  int collision_begin() const { return collision_begin_; }
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -80,8 +66,7 @@ class RetargetCost : public ceres::CostFunction {
     double weight;
   };
   struct DirectionTerm {
-    int finger, goal_index;
-    int link;
+    int finger, goal_index, link;
     Eigen::Vector3d axis_link;
     double weight;
   };
@@ -89,31 +74,50 @@ class RetargetCost : public ceres::CostFunction {
   const RobotModel& model_;
   const HandMapping& mapping_;
   const RetargetReference& reference_;
-  std::vector<int> free_dofs_;                 // q index of each x coordinate
-  std::vector<int> free_of_dof_;               // (n_dof) x index or -1
-  Eigen::VectorXd q_template_;                 // (n_dof)
+  const RetargetParameters& parameters_;
   std::vector<PositionTerm> positions_;
   std::vector<DirectionTerm> directions_;
-  bool use_couplings_ = true, use_collisions_ = true;
-  int direction_begin_ = 0, coupling_begin_ = 0, collision_begin_ = 0;
-  double collision_weight_ = 0.0;
   RetargetGoals goals_;
-
-  // Scratch, reused (Evaluate is const and single-threaded per cost object: one per Retargeter).
+  // Scratch (Evaluate is const; one cost object per thread).
+  mutable std::vector<double> x_;  // (num_x)
   mutable Eigen::VectorXd q_;
   mutable LinkPoses T_root_link_;
   mutable Eigen::Matrix3Xd J_a_, J_b_;
 };
 
+class RetargetCollisionCost : public ceres::CostFunction {
+ public:
+  // The mapping must have at least one capsule pair.
+  RetargetCollisionCost(const RobotModel& model, const HandMapping& mapping,
+                        const RetargetParameters& parameters);
+
+  std::vector<std::string> residual_names() const;  // "collision th / ff", ...
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const RobotModel& model_;
+  const HandMapping& mapping_;
+  const RetargetParameters& parameters_;
+  mutable std::vector<double> x_;
+  mutable Eigen::VectorXd q_;
+  mutable LinkPoses T_root_link_;
+  mutable Eigen::Matrix3Xd J_a_, J_b_;
+  mutable Eigen::RowVectorXd dgap_;
+  mutable std::vector<double> penalties_;          // (pairs) p_i
+  mutable std::vector<Eigen::RowVectorXd> dpenalty_;  // (pairs) dp_i/dq, (n_dof) each
+};
+
 // Closest points of segments [a0, a1] and [b0, b1]: s, t in [0, 1] with c_a = a0 + s (a1 - a0),
-// c_b = b0 + t (b1 - b0) minimizing |c_a - c_b|. Degenerate (zero-length or parallel) segments
-// are handled; returns the distance.
+// c_b = b0 + t (b1 - b0) minimizing |c_a - c_b|; returns that distance. Zero-length and parallel
+// segments are handled (for parallel ones, one of the closest pairs).
 double segment_closest_points(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1,
                               const Eigen::Vector3d& b0, const Eigen::Vector3d& b1, double* s,
                               double* t);
 
-// Capsule surface gaps at q for every pair of mapping.collision.pairs (metres, < 0 =
-// penetration), using *T_root_link as scratch.
+// Capsule surface gaps for every pair of mapping.collision.pairs (metres, < 0 = penetration) at
+// the link poses T_root_link.
 void capsule_gaps(const RobotModel& model, const HandMapping& mapping, const LinkPoses& T_root_link,
                   std::vector<double>* gaps_m);
 

@@ -1,8 +1,8 @@
 // IK retargeting of human keypoints to a robot hand, solved with Ceres (BioIK's goals, REFERENCE.md
 // section 4): goals from retarget_goals.h, objective from retarget_cost.h, joint limits as Ceres
-// parameter bounds, the J1 <= J2 coupling as a penalty plus a final projection, the capsule
-// self-collision penalty in a second solve when the first solution collides, a warm start from
-// the nearest seed configuration (or the previous solution).
+// parameter bounds and the J1 <= J2 coupling built into the parameters (retarget_parameters.h),
+// the capsule self-collision penalty in a second solve when the first solution collides, a warm
+// start from the nearest seed configuration (or the previous solution).
 //
 // One Retargeter per thread (it owns the Ceres problem and scratch buffers); the RobotModel and
 // the HandMapping are shared read-only and must outlive it.
@@ -21,9 +21,12 @@
 #include "dataset/hand_mapping.h"
 #include "dataset/retarget_goals.h"
 #include "render/config_reader.h"
+#include "render/kinematics.h"
 #include "render/robot_model.h"
 
 namespace transteleop {
+
+class RetargetSolver;
 
 enum class WarmStart {
   kNearestSeed,  // the seed whose fingertips (FK, palm frame) are nearest the tip goals
@@ -32,11 +35,14 @@ enum class WarmStart {
 
 struct RetargetOptions {
   WarmStart warm_start = WarmStart::kNearestSeed;
-  int max_iterations = 30;          // per solve (Levenberg-Marquardt)
-  double function_tolerance = 1e-9;
-  double gradient_tolerance = 1e-12;
-  double parameter_tolerance = 1e-7;
-  bool dense_qr = true;             // DENSE_QR; false: DENSE_NORMAL_CHOLESKY
+  // The Ceres solve (retarget_solver.h): Levenberg-Marquardt iterations per solve (all active-set
+  // rounds together), tolerances, linear solver.
+  int max_iterations = 30;
+  int max_rounds = 10;  // active-set rounds per solve
+  double function_tolerance = 1e-6;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-6;
+  bool dense_qr = false;  // DENSE_QR; false: DENSE_NORMAL_CHOLESKY (faster here, same results)
   // A pair is rejected when its largest fingertip error exceeds this (mm). Tip errors come from
   // human poses the robot cannot take (limits, J1 <= J2, proportions), not from the solver, so
   // the threshold says how far from the human's intent a label may be. See
@@ -48,7 +54,7 @@ struct RetargetOptions {
 };
 
 // Reads the keys of docs/new_robot_hand.md ("retarget" section): warm_start (nearest_seed |
-// previous), max_iterations, function_tolerance, gradient_tolerance, parameter_tolerance,
+// previous), max_iterations, max_rounds, function_tolerance, gradient_tolerance, parameter_tolerance,
 // linear_solver (dense_qr | dense_normal_cholesky), reject_tip_error_mm, rejected_restarts.
 // Calls reader.finish().
 RetargetOptions read_retarget_options(ConfigReader reader);
@@ -64,7 +70,7 @@ struct RetargetResult {
   double max_tip_error_mm = 0.0;
   double cost = 0.0;          // final Ceres cost of the kept solve (1/2 sum r^2)
   int iterations = 0;         // Ceres iterations over every solve of this pair
-  int solves = 0;             // 1 + collision re-solve + restarts
+  int solves = 0;             // 1 + collision re-solve + restarts (each of active-set rounds)
   bool collision_solve = false;  // the collision penalty was on for the kept solution
   double min_capsule_gap_m = 0.0;  // at the solution; +inf without capsules; < 0 penetration
   bool rejected = false;      // max_tip_error_mm > options.reject_tip_error_mm
@@ -113,8 +119,6 @@ class Retargeter {
   const RetargetStats& stats() const { return stats_; }
 
  private:
-  struct Solver;  // the Ceres problem and its buffers
-
   RetargetResult solve_from(const Eigen::VectorXd& q_start, int seed_index);
   void evaluate_result(RetargetResult* result);
   std::vector<int> seeds_by_distance() const;
@@ -130,7 +134,9 @@ class Retargeter {
   Eigen::VectorXd previous_q_;
   bool has_previous_ = false;
   RetargetStats stats_;
-  std::unique_ptr<Solver> solver_;
+  std::unique_ptr<RetargetSolver> solver_;
+  LinkPoses T_root_link_;     // scratch of evaluate_result
+  std::vector<double> gaps_;  // scratch of evaluate_result
 };
 
 }  // namespace transteleop
