@@ -125,6 +125,7 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
   for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
     config.package_paths.push_back(resolve(base_dir, p));
   config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
+  config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
   robot.finish();
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve(base_dir, human.get<std::string>("mesh", ""));
@@ -167,10 +168,18 @@ struct ImportShared {
   std::shared_ptr<RobotPairModels> robot;
 };
 
+DepthRendererOptions robot_renderer_options(const BigHandImportConfig& config) {
+  DepthRendererOptions options;
+  options.cull_back_faces = config.robot_cull_back_faces;
+  return options;
+}
+
 class BigHandPairMaker : public PairMaker {
  public:
   explicit BigHandPairMaker(std::shared_ptr<const ImportShared> shared)
-      : shared_(std::move(shared)), robot_view_(shared_->robot, &renderer_) {}
+      : shared_(std::move(shared)),
+        renderer_(robot_renderer_options(shared_->config)),
+        robot_view_(shared_->robot, &renderer_) {}
 
   SlotOutcome make(int64_t shard, int64_t index, Pair* pair) override {
     const ImportShared& s = *shared_;
@@ -231,7 +240,7 @@ class BigHandPairMaker : public PairMaker {
 
  private:
   std::shared_ptr<const ImportShared> shared_;
-  DepthRenderer renderer_;
+  DepthRenderer renderer_;  // draws only the robot
   RobotViewMaker robot_view_;
   CropResult crop_;
   CropScratch scratch_;

@@ -120,6 +120,7 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
   for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
     config.package_paths.push_back(resolve(base_dir, p));
   config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
+  config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
   robot.finish();
 
   ConfigReader human = root.section("human");

@@ -12,6 +12,7 @@
 //     model: builtin:shadow_e_right   # or a URDF path
 //     package_paths: []               # where package:// URIs of a URDF are found
 //     mapping: ../robots/shadow_e_right.yaml   # hand_mapping.h; required
+//     cull_back_faces: true       # render the robot without back faces (closed meshes only)
 //   human:
 //     mesh: ""                    # rigged hand glTF; "" = the fetched WebXR hand of the mapping's side
 //   pose_sampler: {...}           # pose_sampler.h: read_pose_sampler_config
@@ -54,6 +55,9 @@ struct DatasetConfig {
   std::string robot_model = "builtin:shadow_e_right";
   std::vector<std::string> package_paths;  // resolved
   std::string mapping_path;                // resolved
+  // The robot renderer skips back faces (render/depth_renderer.h): the same image for closed,
+  // consistently wound meshes (the built-in hand's primitives) at about half the raster cost.
+  bool robot_cull_back_faces = true;
   std::string human_mesh_path;             // resolved; "" = default for the mapping's side
 
   PoseSamplerConfig pose_sampler;

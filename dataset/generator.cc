@@ -80,7 +80,10 @@ uint64_t candidate_seed(uint64_t config_seed, int64_t shard, int64_t index, int 
 SyntheticPairMaker::SyntheticPairMaker(std::shared_ptr<const GeneratorModels> models)
     : models_(std::move(models)) {
   renderer_ = std::make_unique<DepthRenderer>();
-  robot_view_ = std::make_unique<RobotViewMaker>(models_->robot, renderer_.get());
+  DepthRendererOptions robot_options;
+  robot_options.cull_back_faces = models_->config.robot_cull_back_faces;
+  robot_renderer_ = std::make_unique<DepthRenderer>(robot_options);
+  robot_view_ = std::make_unique<RobotViewMaker>(models_->robot, robot_renderer_.get());
 }
 
 SyntheticPairMaker::~SyntheticPairMaker() = default;
