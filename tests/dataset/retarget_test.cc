@@ -3,6 +3,8 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -15,6 +17,7 @@
 #include "render/error.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"
+#include "render/shadow_builtin.h"
 
 namespace transteleop {
 namespace {
@@ -50,6 +53,36 @@ class RetargetTest : public ::testing::Test {
       kp[k] = T[p.link] * p.point_link;
     }
     return kp;
+  }
+
+  // Joints uniform within the mapping's limits, J1 <= J2 (the larger of two draws is J2), the
+  // fixed joints at their values.
+  static Eigen::VectorXd random_q(std::mt19937_64& rng) {
+    Eigen::VectorXd q = neutral_q();
+    for (int i = 0; i < model_->num_dofs(); ++i)
+      q[i] = std::uniform_real_distribution<double>(mapping_->lower_limits[i],
+                                                    mapping_->upper_limits[i])(rng);
+    for (const FixedJoint& f : mapping_->fixed_joints) q[f.dof] = f.value;
+    for (const JointCoupling& c : mapping_->couplings)
+      if (q[c.lower_dof] > q[c.upper_dof]) std::swap(q[c.lower_dof], q[c.upper_dof]);
+    return q;
+  }
+  static Eigen::VectorXd neutral_q() { return measure_retarget_reference(*model_, *mapping_).q_neutral; }
+  // The smallest capsule gap at q (m).
+  static double min_gap(const Eigen::VectorXd& q) {
+    LinkPoses T;
+    forward_kinematics(*model_, q, &T);
+    std::vector<double> gaps;
+    capsule_gaps(*model_, *mapping_, T, &gaps);
+    return *std::min_element(gaps.begin(), gaps.end());
+  }
+  // Seeds that are not the answer: the neutral pose and every joint at the middle of its range.
+  static std::vector<Eigen::VectorXd> generic_seeds() {
+    Eigen::VectorXd mid = neutral_q();
+    for (int i = 0; i < model_->num_dofs(); ++i)
+      mid[i] = 0.5 * (mapping_->lower_limits[i] + mapping_->upper_limits[i]);
+    for (const FixedJoint& f : mapping_->fixed_joints) mid[f.dof] = f.value;
+    return {neutral_q(), mid};
   }
 
   static RobotModel* model_;
@@ -199,6 +232,353 @@ TEST_F(RetargetTest, CollisionCostJacobiansMatchNumericDifferentiation) {
     ++checked;
   }
   EXPECT_EQ(checked, 10) << "too few colliding configurations found";
+}
+
+
+TEST_F(RetargetTest, SegmentClosestPointsMatchesBruteForce) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3d a0(u(rng), u(rng), u(rng)), a1(u(rng), u(rng), u(rng));
+    Eigen::Vector3d b0(u(rng), u(rng), u(rng)), b1(u(rng), u(rng), u(rng));
+    if (trial % 10 == 0) b1 = b0 + (a1 - a0);  // parallel
+    if (trial % 10 == 1) b1 = b0;              // a point
+    double s, t;
+    const double d = segment_closest_points(a0, a1, b0, b1, &s, &t);
+    EXPECT_NEAR(d, ((a0 + s * (a1 - a0)) - (b0 + t * (b1 - b0))).norm(), 1e-12);
+    double best = 1e9;
+    for (int i = 0; i <= 200; ++i)
+      for (int j = 0; j <= 200; ++j)
+        best = std::min(best, ((a0 + (i / 200.0) * (a1 - a0)) - (b0 + (j / 200.0) * (b1 - b0))).norm());
+    EXPECT_LE(d, best + 1e-12);
+    EXPECT_GE(d, best - 0.02);  // the grid's resolution
+  }
+}
+
+TEST_F(RetargetTest, RobotPalmFrameIsTheShadowPalmFrame) {
+  // Shadow palm: x toward the index side, y out of the back of the hand, z toward the fingers.
+  const RetargetReference ref = measure_retarget_reference(*model_, *mapping_);
+  EXPECT_GT(ref.T_palm_frame.linear().col(0).dot(Eigen::Vector3d::UnitX()), 0.99);
+  EXPECT_GT(ref.T_palm_frame.linear().col(2).dot(Eigen::Vector3d::UnitZ()), 0.99);
+  // Segment lengths: the Shadow's phalanges (REFERENCE.md section 7).
+  ASSERT_EQ(ref.segment_lengths_m.size(), 5u);
+  EXPECT_NEAR(ref.segment_lengths_m[0][0], 0.038, 1e-9);  // thumb proximal
+  EXPECT_NEAR(ref.segment_lengths_m[0][1], 0.032, 1e-9);
+  EXPECT_NEAR(ref.segment_lengths_m[0][2], 0.0275, 1e-9);
+  for (int f = 1; f < 5; ++f) {
+    EXPECT_NEAR(ref.segment_lengths_m[f][0], 0.045, 1e-9) << mapping_->fingers[f].name;
+    EXPECT_NEAR(ref.segment_lengths_m[f][1], 0.025, 1e-9);
+    EXPECT_NEAR(ref.segment_lengths_m[f][2], 0.026, 1e-9);
+  }
+}
+
+TEST_F(RetargetTest, GoalsKeepBoneDirectionsWithRobotLengthsInAnyFrame) {
+  const RetargetReference ref = measure_retarget_reference(*model_, *mapping_);
+  std::mt19937_64 rng(11);
+  HumanKeypoints kp = robot_keypoints(random_q(rng));
+  // A human twice the size, somewhere else, turned: same goals.
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.4, -1.2, 2.0);
+  HumanKeypoints moved;
+  for (int k = 0; k < kNumBigHandKeypoints; ++k) moved[k] = T * (2.0 * kp[k]);
+  const RetargetGoals a = compute_retarget_goals(*mapping_, ref, kp);
+  const RetargetGoals b = compute_retarget_goals(*mapping_, ref, moved);
+  for (size_t f = 0; f < a.fingers.size(); ++f) {
+    for (size_t k = 0; k < a.fingers[f].offsets_palm_m.size(); ++k)
+      EXPECT_LT((a.fingers[f].offsets_palm_m[k] - b.fingers[f].offsets_palm_m[k]).norm(), 1e-12);
+    // Each rescaled segment has the robot's length.
+    for (size_t k = 1; k < a.fingers[f].offsets_palm_m.size(); ++k)
+      EXPECT_NEAR((a.fingers[f].offsets_palm_m[k] - a.fingers[f].offsets_palm_m[k - 1]).norm(),
+                  ref.segment_lengths_m[f][k - 1], 1e-12);
+  }
+}
+
+TEST_F(RetargetTest, DegenerateHumanPalmIsRejectedWithTheKeypoints) {
+  const RetargetReference ref = measure_retarget_reference(*model_, *mapping_);
+  HumanKeypoints kp;
+  kp.fill(Eigen::Vector3d::Zero());
+  try {
+    compute_retarget_goals(*mapping_, ref, kp);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("human palm frame"), std::string::npos) << e.what();
+  }
+  std::mt19937_64 rng(12);
+  kp = robot_keypoints(random_q(rng));
+  kp[static_cast<int>(BigHandKeypoint::kIDIP)] = kp[static_cast<int>(BigHandKeypoint::kIPIP)];
+  try {
+    compute_retarget_goals(*mapping_, ref, kp);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("IPIP -> IDIP"), std::string::npos) << e.what();
+  }
+}
+
+// Round trip: the Shadow's own keypoints (FK of sampled joints, in BigHand order, moved to a
+// random frame) as the "human". Rescaling the robot's own bones to the robot's own lengths gives
+// back its own points, so a good solver recovers the joints and the tips exactly -- except for
+// joints the goals do not determine. "Unambiguous" is measured, not assumed: with J the Jacobian
+// of the weighted goal residuals at the true joints, joint i is unambiguous when
+// sqrt([(J^T J)^-1]_ii) <= 20 rad/m, i.e. a 1 mm error in the goals moves it by at most
+// 0.02 rad. That excludes exactly the singular cases: J4 when the finger is straight and bent
+// 90 deg at J3 (it only rolls the finger about itself), THJ5 with a straight thumb at THJ4 = 0,
+// J1 on a finger whose J2 and J1 are both near 0 (no lever), and the like. Sampled poses whose
+// capsules collide are skipped (the collision solve would rightly move them).
+TEST_F(RetargetTest, RoundTripRecoversShadowJointsAndTips) {
+  Retargeter retargeter(*model_, *mapping_);
+  retargeter.set_seeds(generic_seeds());
+  const RetargetReference& ref = retargeter.reference();
+  const RetargetParameters params(*model_, *mapping_, ref.q_neutral);
+  RetargetGoalCost cost(*model_, *mapping_, ref, params);
+  std::mt19937_64 rng(21);
+  int tested = 0, joints_used = 0, joints_total = 0;
+  double sum_abs_error = 0.0, worst_tip_mm = 0.0;
+  while (tested < 150) {
+    const Eigen::VectorXd q_true = random_q(rng);
+    if (min_gap(q_true) < 0.001) continue;
+    HumanKeypoints kp = robot_keypoints(q_true);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(0.1 * tested, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(0.1, 0.2, 0.3);
+    for (Eigen::Vector3d& p : kp) p = T * p;
+    const RetargetResult r = retargeter.retarget(kp);
+    ++tested;
+    worst_tip_mm = std::max(worst_tip_mm, r.max_tip_error_mm);
+    EXPECT_FALSE(r.rejected);
+
+    // Ambiguity from the goal Jacobian at the truth.
+    cost.set_goals(retargeter.last_goals());
+    std::vector<double> x(params.num_x());
+    params.x_from_q(q_true, x.data());
+    const int m = cost.num_residuals(), n = params.num_x();
+    std::vector<double> residuals(m), J(static_cast<size_t>(m) * n);
+    std::vector<double*> jacobians;
+    for (const RetargetParameters::Block& b : params.blocks())
+      jacobians.push_back(J.data() + static_cast<size_t>(m) * b.offset);
+    const std::vector<double*> blocks = params.block_pointers(x.data());
+    cost.Evaluate(blocks.data(), residuals.data(), jacobians.data());
+    Eigen::MatrixXd Jx(m, n);
+    for (const RetargetParameters::Block& b : params.blocks())
+      for (int r2 = 0; r2 < m; ++r2)
+        for (int j = 0; j < b.size; ++j)
+          Jx(r2, b.offset + j) = J[static_cast<size_t>(m) * b.offset + r2 * b.size + j];
+    const Eigen::MatrixXd cov =
+        (Jx.transpose() * Jx + 1e-12 * Eigen::MatrixXd::Identity(n, n)).inverse();
+    for (int i = 0; i < n; ++i) {
+      ++joints_total;
+      if (std::sqrt(cov(i, i)) > 20.0) continue;
+      ++joints_used;
+      sum_abs_error += std::abs(r.q[params.slot_dofs()[i]] - q_true[params.slot_dofs()[i]]);
+    }
+  }
+  const double mean_error = sum_abs_error / joints_used;
+  EXPECT_LT(worst_tip_mm, 2.0);
+  EXPECT_LT(mean_error, 0.02);
+  // The exclusion must stay the exception, or the test would say little.
+  EXPECT_GT(joints_used, 0.8 * joints_total) << joints_used << " of " << joints_total;
+  std::printf("round trip: %d poses, worst tip %.4f mm, mean |joint error| %.5f rad over %d of %d "
+              "joints (unambiguous)\n", tested, worst_tip_mm, mean_error, joints_used, joints_total);
+}
+
+TEST_F(RetargetTest, ResultCarriesReleaseOrderJointsResidualsAndTipErrors) {
+  Retargeter retargeter(*model_, *mapping_);
+  std::mt19937_64 rng(31);
+  Eigen::VectorXd q = random_q(rng);
+  while (min_gap(q) < 0.001) q = random_q(rng);
+  const RetargetResult r = retargeter.retarget(robot_keypoints(q));
+  ASSERT_EQ(r.joints_rad.size(), 22);
+  EXPECT_EQ(r.joints_rad, shadow_release_from_q(*model_, r.q));
+  EXPECT_EQ(mapping_->output_joint_names, shadow_release_joint_names());
+  EXPECT_EQ(retargeter.goal_names().size(), 16u);  // 10 positions, 6 directions
+  EXPECT_EQ(r.goal_errors.size(), 16u);
+  EXPECT_EQ(retargeter.goal_names()[0], "thumb.TTIP position");
+  ASSERT_EQ(r.tip_errors_mm.size(), 5u);
+  EXPECT_EQ(r.max_tip_error_mm, *std::max_element(r.tip_errors_mm.begin(), r.tip_errors_mm.end()));
+  // The wrist stays at 0; limits and J1 <= J2 hold exactly.
+  EXPECT_EQ(r.q[model_->dof_index("rh_WRJ1")], 0.0);
+  EXPECT_EQ(r.q[model_->dof_index("rh_WRJ2")], 0.0);
+  for (int i = 0; i < model_->num_dofs(); ++i) {
+    EXPECT_GE(r.q[i], mapping_->lower_limits[i]);
+    EXPECT_LE(r.q[i], mapping_->upper_limits[i]);
+  }
+  for (const JointCoupling& c : mapping_->couplings) EXPECT_LE(r.q[c.lower_dof], r.q[c.upper_dof]);
+  EXPECT_GT(r.iterations, 0);
+}
+
+// A hand whose DIPs want to bend twice as far as their PIPs: J1 <= J2 must bind, J1 = J2.
+TEST_F(RetargetTest, CouplingBindsWhenTheDistalJointWantsMore) {
+  Retargeter retargeter(*model_, *mapping_);
+  Eigen::VectorXd q = neutral_q();
+  for (const char* f : {"FF", "MF", "RF", "LF"}) {
+    q[model_->dof_index(str("rh_", f, "J3"))] = 0.3;
+    q[model_->dof_index(str("rh_", f, "J2"))] = 0.4;
+  }
+  // Bend the robot's own distal phalanges to 0.9 on a copy of the model's limits: the "human".
+  HumanKeypoints kp = robot_keypoints(q);
+  LinkPoses T;
+  Eigen::VectorXd q_bent = q;
+  for (const char* f : {"FF", "MF", "RF", "LF"}) q_bent[model_->dof_index(str("rh_", f, "J1"))] = 0.9;
+  forward_kinematics(*model_, q_bent, &T);
+  for (int k = 0; k < kNumBigHandKeypoints; ++k)
+    kp[k] = T[mapping_->keypoints[k].link] * mapping_->keypoints[k].point_link;
+  const RetargetResult r = retargeter.retarget(kp);
+  for (const JointCoupling& c : mapping_->couplings) {
+    EXPECT_LE(r.q[c.lower_dof], r.q[c.upper_dof]);
+    EXPECT_NEAR(r.q[c.lower_dof], r.q[c.upper_dof], 1e-9) << model_->dof_joint(c.lower_dof).name;
+    EXPECT_GT(r.q[c.upper_dof], 0.4);  // J2 takes up part of the missing bend
+  }
+}
+
+// Reachable poses (the robot's own) are kept, a hyperextended index finger (the robot's J3 starts
+// at 0) is rejected, and the counts add up.
+TEST_F(RetargetTest, RejectsAndCountsUnreachablePoses) {
+  Retargeter retargeter(*model_, *mapping_);
+  retargeter.set_seeds(generic_seeds());
+  std::mt19937_64 rng(41);
+  int reachable = 0, bent_back = 0;
+  for (int i = 0; i < 30; ++i) {
+    Eigen::VectorXd q = random_q(rng);
+    if (min_gap(q) < 0.001) continue;
+    HumanKeypoints kp = robot_keypoints(q);
+    const bool bend_back = i % 3 == 0;
+    if (bend_back) {
+      // Turn the index PIP, DIP and tip about the MCP's flexion axis by -0.8 rad.
+      LinkPoses T;
+      forward_kinematics(*model_, q, &T);
+      const Eigen::Isometry3d& T_prox = T[model_->link_index("rh_ffproximal")];
+      const Eigen::Vector3d axis = T_prox.linear().col(0);
+      const Eigen::Vector3d o = T_prox.translation();
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(-0.8, axis).toRotationMatrix();
+      for (BigHandKeypoint k : {BigHandKeypoint::kIPIP, BigHandKeypoint::kIDIP, BigHandKeypoint::kITIP})
+        kp[static_cast<int>(k)] = o + R * (kp[static_cast<int>(k)] - o);
+    }
+    const RetargetResult r = retargeter.retarget(kp);
+    EXPECT_EQ(r.rejected, bend_back) << "pose " << i << ": max tip error " << r.max_tip_error_mm;
+    EXPECT_EQ(r.rejected, r.max_tip_error_mm > retargeter.options().reject_tip_error_mm);
+    (bend_back ? bent_back : reachable) += 1;
+  }
+  EXPECT_EQ(retargeter.stats().pairs, reachable + bent_back);
+  EXPECT_EQ(retargeter.stats().rejected, bent_back);
+  EXPECT_GE(bent_back, 5);
+
+  // The threshold is the option's.
+  RetargetOptions lenient;
+  lenient.reject_tip_error_mm = 1000.0;
+  Retargeter accept_all(*model_, *mapping_, lenient);
+  std::mt19937_64 rng2(41);
+  HumanKeypoints kp = robot_keypoints(random_q(rng2));
+  std::swap(kp[static_cast<int>(BigHandKeypoint::kITIP)], kp[static_cast<int>(BigHandKeypoint::kMTIP)]);
+  EXPECT_FALSE(accept_all.retarget(kp).rejected);
+}
+
+// Determinism with the nearest-seed warm start: a result does not depend on what came before.
+TEST_F(RetargetTest, NearestSeedResultsDoNotDependOnHistory) {
+  std::mt19937_64 rng(51);
+  const HumanKeypoints a = robot_keypoints(random_q(rng));
+  const HumanKeypoints b = robot_keypoints(random_q(rng));
+  Retargeter first(*model_, *mapping_);
+  first.set_seeds(generic_seeds());
+  first.retarget(a);
+  const RetargetResult after_a = first.retarget(b);
+  Retargeter fresh(*model_, *mapping_);
+  fresh.set_seeds(generic_seeds());
+  const RetargetResult alone = fresh.retarget(b);
+  EXPECT_EQ(after_a.q, alone.q);  // bit for bit
+  EXPECT_EQ(after_a.cost, alone.cost);
+}
+
+TEST_F(RetargetTest, LeftHandInputIsMirrored) {
+  HandMapping left = *mapping_;
+  left.human_side = HandSide::kLeft;
+  std::mt19937_64 rng(61);
+  Eigen::VectorXd q = random_q(rng);
+  while (min_gap(q) < 0.001) q = random_q(rng);
+  HumanKeypoints kp = robot_keypoints(q);
+  HumanKeypoints mirrored = kp;
+  for (Eigen::Vector3d& p : mirrored) p.y() = -p.y();  // any mirror plane makes a left hand
+  Retargeter right_rt(*model_, *mapping_), left_rt(*model_, left);
+  const RetargetResult r = right_rt.retarget(kp), l = left_rt.retarget(mirrored);
+  EXPECT_LT((r.q - l.q).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// Fingers crossing into each other: the first solution (collision off) penetrates, the collision
+// solve pushes the capsules apart.
+TEST_F(RetargetTest, CollisionPenaltyPushesCapsulesApart) {
+  Eigen::VectorXd q = neutral_q();
+  q[model_->dof_index("rh_FFJ4")] = -0.349;  // index toward the middle finger
+  q[model_->dof_index("rh_MFJ4")] = 0.349;   // middle toward the index finger
+  for (const char* j : {"rh_FFJ3", "rh_MFJ3"}) q[model_->dof_index(j)] = 0.2;
+  ASSERT_LT(min_gap(q), -0.002);
+  HandMapping no_collision = *mapping_;
+  no_collision.collision.mode = CollisionMode::kOff;
+  Retargeter plain(*model_, no_collision), careful(*model_, *mapping_);
+  const RetargetResult a = plain.retarget(robot_keypoints(q));
+  const RetargetResult b = careful.retarget(robot_keypoints(q));
+  EXPECT_FALSE(a.collision_solve);
+  EXPECT_LT(a.min_capsule_gap_m, -0.002);
+  EXPECT_TRUE(b.collision_solve);
+  EXPECT_GT(b.min_capsule_gap_m, a.min_capsule_gap_m + 0.001);
+  EXPECT_GT(b.max_tip_error_mm, a.max_tip_error_mm);  // the price: the tips move off their goals
+  EXPECT_EQ(careful.stats().collision_solves, 1);
+}
+
+// Retargeting works for any URDF hand with a mapping: a two-finger hand made here.
+TEST(RetargetGenericHandTest, TwoFingerHandRoundTrip) {
+  auto finger = [](const std::string& f, double x) {
+    std::string s;
+    s += "<link name='" + f + "_base'/><link name='" + f + "_prox'/><link name='" + f +
+         "_mid'/><link name='" + f + "_tip'/>";
+    s += "<joint name='" + f + "_abd' type='revolute'><parent link='palm'/><child link='" + f +
+         "_base'/><origin xyz='" + std::to_string(x) +
+         " 0 0.09'/><axis xyz='0 1 0'/><limit lower='-0.3' upper='0.3' effort='1' velocity='1'/></joint>";
+    s += "<joint name='" + f + "_mcp' type='revolute'><parent link='" + f + "_base'/><child link='" + f +
+         "_prox'/><axis xyz='1 0 0'/><limit lower='0' upper='1.5' effort='1' velocity='1'/></joint>";
+    s += "<joint name='" + f + "_pip' type='revolute'><parent link='" + f + "_prox'/><child link='" + f +
+         "_mid'/><origin xyz='0 0 0.05'/><axis xyz='1 0 0'/><limit lower='0' upper='1.5' effort='1' velocity='1'/></joint>";
+    s += "<joint name='" + f + "_tipj' type='fixed'><parent link='" + f + "_mid'/><child link='" + f +
+         "_tip'/><origin xyz='0 0 0.04'/></joint>";
+    return s;
+  };
+  const std::string urdf = "<robot name='pincer'><link name='base'/><link name='palm'/>"
+                           "<joint name='palm_fixed' type='fixed'><parent link='base'/><child link='palm'/>"
+                           "<origin xyz='0 0 0.03'/></joint>" + finger("a", 0.02) + finger("b", -0.02) + "</robot>";
+  const RobotModel model = load_urdf_string(urdf, ".", "test:pincer");
+  const std::string yaml = R"(
+palm_link: palm
+keypoints: {Wrist: base, IMCP: a_prox, IPIP: a_mid, ITIP: a_tip, MMCP: b_prox, MPIP: b_mid, MTIP: b_tip}
+palm_frame: {wrist: Wrist, forward: [IMCP, MMCP], radial: [MMCP, IMCP]}
+fingers:
+  a:
+    chain: [IMCP, IPIP, ITIP]
+    position_goals: {ITIP: 1.0, IPIP: 0.2}
+    direction_goals: {a_prox: {axis: [0, 0, 1], from: IMCP, to: IPIP}}
+  b:
+    chain: [MMCP, MPIP, MTIP]
+    position_goals: {MTIP: 1.0}
+output_joints: [a_abd, a_mcp, a_pip, b_abd, b_mcp, b_pip]
+)";
+  const HandMapping mapping = parse_hand_mapping(yaml, "test:pincer.yaml", model);
+  Retargeter retargeter(model, mapping);
+  std::mt19937_64 rng(71);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q(model.num_dofs());
+    for (int i = 0; i < q.size(); ++i)
+      q[i] = std::uniform_real_distribution<double>(model.lower_limits()[i] + 0.1,
+                                                    model.upper_limits()[i] - 0.1)(rng);
+    LinkPoses T;
+    forward_kinematics(model, q, &T);
+    HumanKeypoints kp;
+    kp.fill(Eigen::Vector3d(1, 2, 3));  // unmapped keypoints are never read
+    for (int k = 0; k < kNumBigHandKeypoints; ++k)
+      if (mapping.keypoints[k].link >= 0) kp[k] = T[mapping.keypoints[k].link] * mapping.keypoints[k].point_link;
+    const RetargetResult r = retargeter.retarget(kp);
+    EXPECT_LT(r.max_tip_error_mm, 0.01);
+    ASSERT_EQ(r.joints_rad.size(), 6);
+    // Finger b has no direction goal, but tip and its planar chain fix both joints, and the
+    // abduction follows from the tip's side.
+    EXPECT_LT((r.q - q).cwiseAbs().maxCoeff(), 1e-3) << "trial " << trial;
+  }
 }
 
 }  // namespace
