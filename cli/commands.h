@@ -6,7 +6,6 @@ namespace transteleop {
 
 int run_model_command(int argc, char** argv);   // transteleop model info ...   (cmd_model.cc)
 int run_render_command(int argc, char** argv);  // transteleop render ...       (cmd_render.cc)
-int run_demo_command(int argc, char** argv);    // transteleop demo ...         (cmd_demo.cc)
 int run_dataset_command(int argc, char** argv); // transteleop dataset ...      (cmd_dataset.cc)
 
 }  // namespace transteleop
