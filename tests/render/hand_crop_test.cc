@@ -273,7 +273,7 @@ TEST(HandCropTest, KeypointCropMapsProjectedPointsToTheRightCropPixels) {
 
   const std::vector<Eigen::Vector2d> keypoints = project_keypoints_px(camera, points_world);
   const CropResult crop = crop_around_keypoints(depth, keypoints);
-  ASSERT_TRUE(crop.found) << crop.failure;
+  ASSERT_TRUE(crop.found) << crop.failure << " (" << cv::countNonZero(depth) << " readings)";
   ASSERT_EQ(crop.keypoints_crop_px.size(), keypoints.size());
   // The box: the keypoint pixels' bounds, padded by 10 and squared.
   int x_min = 1 << 30, x_max = -x_min, y_min = x_min, y_max = -x_min;
