@@ -154,6 +154,49 @@ std::string worst_entry(const ceres::CostFunction& cost, const RetargetParameter
 // ceres::GradientChecker's verdict: every Jacobian entry within relative precision 1e-5 of its
 // numeric estimate (Ridders' extrapolation; its first step, 1e-4 of |x|, stays clear of the kinks
 // of max(0, .) that the collision test keeps its configurations away from).
+// max_i |a_i - b_i| (a plain loop: GCC 12 warns falsely on Eigen's AVX-512 reductions).
+double max_abs_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  double m = 0.0;
+  for (int i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
+  return m;
+}
+
+// diag((J^T J + 1e-12 I)^-1) by a plain Cholesky factorization (loops, for the same reason).
+std::vector<double> inverse_diagonal_of_normal_matrix(const Eigen::MatrixXd& J) {
+  const int n = static_cast<int>(J.cols()), m = static_cast<int>(J.rows());
+  std::vector<double> A(n * n, 0.0), L(n * n, 0.0), out(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      for (int r = 0; r < m; ++r) A[i * n + j] += J(r, i) * J(r, j);
+      if (i == j) A[i * n + j] += 1e-12;
+    }
+  for (int j = 0; j < n; ++j) {
+    double d = A[j * n + j];
+    for (int k = 0; k < j; ++k) d -= L[j * n + k] * L[j * n + k];
+    L[j * n + j] = std::sqrt(std::max(d, 1e-300));
+    for (int i = j + 1; i < n; ++i) {
+      double v = A[i * n + j];
+      for (int k = 0; k < j; ++k) v -= L[i * n + k] * L[j * n + k];
+      L[i * n + j] = v / L[j * n + j];
+    }
+  }
+  for (int c = 0; c < n; ++c) {  // solve L L^T z = e_c, keep z_c
+    std::vector<double> y(n, 0.0), z(n, 0.0);
+    for (int i = 0; i < n; ++i) {
+      double v = i == c ? 1.0 : 0.0;
+      for (int k = 0; k < i; ++k) v -= L[i * n + k] * y[k];
+      y[i] = v / L[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      double v = y[i];
+      for (int k = i + 1; k < n; ++k) v -= L[k * n + i] * z[k];
+      z[i] = v / L[i * n + i];
+    }
+    out[c] = z[c];
+  }
+  return out;
+}
+
 bool gradient_check(const ceres::CostFunction& cost, const RetargetParameters& params,
                     const std::vector<double>& x, std::string* log) {
   ceres::NumericDiffOptions options;
@@ -319,12 +362,13 @@ TEST_F(RetargetTest, DegenerateHumanPalmIsRejectedWithTheKeypoints) {
 // random frame) as the "human". Rescaling the robot's own bones to the robot's own lengths gives
 // back its own points, so a good solver recovers the joints and the tips exactly -- except for
 // joints the goals do not determine. "Unambiguous" is measured, not assumed: with J the Jacobian
-// of the weighted goal residuals at the true joints, joint i is unambiguous when
-// sqrt([(J^T J)^-1]_ii) <= 20 rad/m, i.e. a 1 mm error in the goals moves it by at most
-// 0.02 rad. That excludes exactly the singular cases: J4 when the finger is straight and bent
-// 90 deg at J3 (it only rolls the finger about itself), THJ5 with a straight thumb at THJ4 = 0,
-// J1 on a finger whose J2 and J1 are both near 0 (no lever), and the like. Sampled poses whose
-// capsules collide are skipped (the collision solve would rightly move them).
+// of the weighted goal residuals at the true joints (column J_i for joint i), joint i is
+// unambiguous when its effect on the goals is its own: the variance inflation factor
+// [(J^T J)^-1]_ii (J^T J)_ii = 1 / sin^2(angle between J_i and the span of the other columns)
+// is at most 100 (at least 10% of its effect is independent of the other joints) and |J_i| >=
+// 1 mm/rad. That excludes the singular cases: J4 of a straight finger bent 90 deg at J3 (it only
+// rolls the finger about itself), THJ5 of a straight thumb at THJ4 = 0, and the like. Sampled
+// poses whose capsules collide are skipped (the collision solve would rightly move them).
 TEST_F(RetargetTest, RoundTripRecoversShadowJointsAndTips) {
   Retargeter retargeter(*model_, *mapping_);
   retargeter.set_seeds(generic_seeds());
@@ -333,7 +377,7 @@ TEST_F(RetargetTest, RoundTripRecoversShadowJointsAndTips) {
   RetargetGoalCost cost(*model_, *mapping_, ref, params);
   std::mt19937_64 rng(21);
   int tested = 0, joints_used = 0, joints_total = 0;
-  double sum_abs_error = 0.0, worst_tip_mm = 0.0;
+  double sum_abs_error = 0.0, sum_abs_error_all = 0.0, worst_tip_mm = 0.0;
   while (tested < 150) {
     const Eigen::VectorXd q_true = random_q(rng);
     if (min_gap(q_true) < 0.001) continue;
@@ -363,13 +407,16 @@ TEST_F(RetargetTest, RoundTripRecoversShadowJointsAndTips) {
       for (int r2 = 0; r2 < m; ++r2)
         for (int j = 0; j < b.size; ++j)
           Jx(r2, b.offset + j) = J[static_cast<size_t>(m) * b.offset + r2 * b.size + j];
-    const Eigen::MatrixXd cov =
-        (Jx.transpose() * Jx + 1e-12 * Eigen::MatrixXd::Identity(n, n)).inverse();
+    const std::vector<double> inverse_diagonal = inverse_diagonal_of_normal_matrix(Jx);
     for (int i = 0; i < n; ++i) {
       ++joints_total;
-      if (std::sqrt(cov(i, i)) > 20.0) continue;
+      const double error = std::abs(r.q[params.slot_dofs()[i]] - q_true[params.slot_dofs()[i]]);
+      sum_abs_error_all += error;
+      double column_sq = 0.0;  // (J^T J)_ii
+      for (int r2 = 0; r2 < m; ++r2) column_sq += Jx(r2, i) * Jx(r2, i);
+      if (column_sq < 1e-6 || inverse_diagonal[i] * column_sq > 100.0) continue;
       ++joints_used;
-      sum_abs_error += std::abs(r.q[params.slot_dofs()[i]] - q_true[params.slot_dofs()[i]]);
+      sum_abs_error += error;
     }
   }
   const double mean_error = sum_abs_error / joints_used;
@@ -378,7 +425,8 @@ TEST_F(RetargetTest, RoundTripRecoversShadowJointsAndTips) {
   // The exclusion must stay the exception, or the test would say little.
   EXPECT_GT(joints_used, 0.8 * joints_total) << joints_used << " of " << joints_total;
   std::printf("round trip: %d poses, worst tip %.4f mm, mean |joint error| %.5f rad over %d of %d "
-              "joints (unambiguous)\n", tested, worst_tip_mm, mean_error, joints_used, joints_total);
+              "joints (unambiguous), %.5f rad over all\n", tested, worst_tip_mm, mean_error,
+              joints_used, joints_total, sum_abs_error_all / joints_total);
 }
 
 TEST_F(RetargetTest, ResultCarriesReleaseOrderJointsResidualsAndTipErrors) {
@@ -437,19 +485,20 @@ TEST_F(RetargetTest, RejectsAndCountsUnreachablePoses) {
   retargeter.set_seeds(generic_seeds());
   std::mt19937_64 rng(41);
   int reachable = 0, bent_back = 0;
-  for (int i = 0; i < 30; ++i) {
+  for (int i = 0; reachable < 12 || bent_back < 6; ++i) {
     Eigen::VectorXd q = random_q(rng);
     if (min_gap(q) < 0.001) continue;
     HumanKeypoints kp = robot_keypoints(q);
-    const bool bend_back = i % 3 == 0;
+    const bool bend_back = i % 2 == 0;
     if (bend_back) {
-      // Turn the index PIP, DIP and tip about the MCP's flexion axis by -0.8 rad.
+      // Turn the index PIP, DIP and tip about the MCP's flexion axis to FFJ3 = -1 rad.
       LinkPoses T;
       forward_kinematics(*model_, q, &T);
       const Eigen::Isometry3d& T_prox = T[model_->link_index("rh_ffproximal")];
       const Eigen::Vector3d axis = T_prox.linear().col(0);
       const Eigen::Vector3d o = T_prox.translation();
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(-0.8, axis).toRotationMatrix();
+      const double angle = -(q[model_->dof_index("rh_FFJ3")] + 1.0);
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
       for (BigHandKeypoint k : {BigHandKeypoint::kIPIP, BigHandKeypoint::kIDIP, BigHandKeypoint::kITIP})
         kp[static_cast<int>(k)] = o + R * (kp[static_cast<int>(k)] - o);
     }
@@ -460,7 +509,6 @@ TEST_F(RetargetTest, RejectsAndCountsUnreachablePoses) {
   }
   EXPECT_EQ(retargeter.stats().pairs, reachable + bent_back);
   EXPECT_EQ(retargeter.stats().rejected, bent_back);
-  EXPECT_GE(bent_back, 5);
 
   // The threshold is the option's.
   RetargetOptions lenient;
@@ -499,7 +547,7 @@ TEST_F(RetargetTest, LeftHandInputIsMirrored) {
   for (Eigen::Vector3d& p : mirrored) p.y() = -p.y();  // any mirror plane makes a left hand
   Retargeter right_rt(*model_, *mapping_), left_rt(*model_, left);
   const RetargetResult r = right_rt.retarget(kp), l = left_rt.retarget(mirrored);
-  EXPECT_LT((r.q - l.q).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(max_abs_diff(r.q, l.q), 1e-6);
 }
 
 // Fingers crossing into each other: the first solution (collision off) penetrates, the collision
@@ -577,7 +625,7 @@ output_joints: [a_abd, a_mcp, a_pip, b_abd, b_mcp, b_pip]
     ASSERT_EQ(r.joints_rad.size(), 6);
     // Finger b has no direction goal, but tip and its planar chain fix both joints, and the
     // abduction follows from the tip's side.
-    EXPECT_LT((r.q - q).cwiseAbs().maxCoeff(), 1e-3) << "trial " << trial;
+    EXPECT_LT(max_abs_diff(r.q, q), 1e-3) << "trial " << trial;
   }
 }
 
