@@ -8,3 +8,12 @@ if(TT_DATASET_SOURCES)
   target_include_directories(tt_dataset SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
   target_link_libraries(tt_dataset PUBLIC tt_render Ceres::ceres ${HDF5_C_LIBRARIES} PRIVATE tt_warnings)
 endif()
+
+# The source revision stored in every shard's attributes (read at configure time).
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE TT_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT TT_GIT_DESCRIBE)
+  set(TT_GIT_DESCRIBE unknown)
+endif()
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/shard_format.cc PROPERTIES
+                            COMPILE_DEFINITIONS TT_SOURCE_REVISION="${TT_GIT_DESCRIBE}")

@@ -28,7 +28,7 @@ packages=(
   libeigen3-dev libceres-dev libassimp-dev libosmesa6-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev libopenblas-dev
-  python3-torch python3-numpy
+  python3-torch python3-numpy python3-h5py
 )
 missing=()
 for p in "${packages[@]}"; do
