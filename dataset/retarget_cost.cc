@@ -105,14 +105,23 @@ RetargetGoalCost::RetargetGoalCost(const RobotModel& model, const HandMapping& m
                         moves_with_free_joints(model, parameters, finger.robot_chain[0].link);
     if (terms.positions) {
       for (const PositionGoalSpec& g : finger.position_goals) {
-        positions_.push_back({f, g.chain_index, finger.robot_chain[g.chain_index],
-                              finger.robot_chain[0], moving, g.weight});
+        const RobotPoint& point = finger.robot_chain[g.chain_index];
+        std::vector<int> slots = parameters.slots_moving(model, point.link);
+        if (moving) {
+          const std::vector<int> base = parameters.slots_moving(model, finger.robot_chain[0].link);
+          slots.insert(slots.end(), base.begin(), base.end());
+          std::sort(slots.begin(), slots.end());
+          slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+        }
+        positions_.push_back({f, g.chain_index, point, finger.robot_chain[0], moving, g.weight,
+                              std::move(slots)});
       }
     }
     if (terms.directions) {
       for (int d = 0; d < static_cast<int>(finger.direction_goals.size()); ++d) {
         const DirectionGoalSpec& g = finger.direction_goals[d];
-        directions_.push_back({f, d, g.link, g.axis_link, g.weight});
+        directions_.push_back({f, d, g.link, g.axis_link, g.weight,
+                               parameters.slots_moving(model, g.link)});
       }
     }
   }
@@ -183,7 +192,7 @@ bool RetargetGoalCost::Evaluate(double const* const* parameters, double* residua
         J_a_ -= J_b_;
       }
       J_b_.noalias() = R_palm_root * J_a_;
-      parameters_.add_free_columns(J_b_, t.weight, row, J);
+      parameters_.add_free_columns(J_b_, t.weight, row, t.slots, J);
     }
     row += 3;
   }
@@ -194,7 +203,7 @@ bool RetargetGoalCost::Evaluate(double const* const* parameters, double* residua
     if (J) {
       direction_jacobian(model_, T_root_link_, t.link, t.axis_link, &J_a_);
       J_b_.noalias() = R_palm_root * J_a_;
-      parameters_.add_free_columns(J_b_, t.weight, row, J);
+      parameters_.add_free_columns(J_b_, t.weight, row, t.slots, J);
     }
     row += 3;
   }
@@ -211,6 +220,21 @@ RetargetCollisionCost::RetargetCollisionCost(const RobotModel& model, const Hand
   *mutable_parameter_block_sizes() = parameters.block_sizes();
   J_a_.resize(3, model.num_dofs());
   J_b_.resize(3, model.num_dofs());
+  for (const auto& [a, b] : mapping.collision.pairs) {
+    std::vector<int> slots = parameters.slots_moving(model, mapping.collision.capsules[a].link);
+    const std::vector<int> other = parameters.slots_moving(model, mapping.collision.capsules[b].link);
+    slots.insert(slots.end(), other.begin(), other.end());
+    std::sort(slots.begin(), slots.end());
+    slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+    pair_slots_.push_back(std::move(slots));
+  }
+  for (const auto& g : mapping.collision.group_pairs) {
+    std::vector<int> slots;
+    for (int i : g.pairs) slots.insert(slots.end(), pair_slots_[i].begin(), pair_slots_[i].end());
+    std::sort(slots.begin(), slots.end());
+    slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+    group_slots_.push_back(std::move(slots));
+  }
   penalties_.resize(mapping.collision.pairs.size());
   dpenalty_.assign(mapping.collision.pairs.size(), Eigen::RowVectorXd::Zero(model.num_dofs()));
 }
@@ -269,7 +293,7 @@ bool RetargetCollisionCost::Evaluate(double const* const* parameters, double* re
     dgap_.setZero(model_.num_dofs());
     for (int i : mapping_.collision.group_pairs[g].pairs)
       if (penalties_[i] > 0.0) dgap_ += (penalties_[i] / r) * dpenalty_[i];
-    parameters_.add_free_columns(dgap_, 1.0, static_cast<int>(g), J);
+    parameters_.add_free_columns(dgap_, 1.0, static_cast<int>(g), group_slots_[g], J);
   }
   return true;
 }

@@ -64,11 +64,13 @@ class RetargetGoalCost : public ceres::CostFunction {
     RobotPoint point, base;
     bool moving_anchor;
     double weight;
+    std::vector<int> slots;  // the slots that move the point (or its anchor)
   };
   struct DirectionTerm {
     int finger, goal_index, link;
     Eigen::Vector3d axis_link;
     double weight;
+    std::vector<int> slots;
   };
 
   const RobotModel& model_;
@@ -105,6 +107,8 @@ class RetargetCollisionCost : public ceres::CostFunction {
   mutable LinkPoses T_root_link_;
   mutable Eigen::Matrix3Xd J_a_, J_b_;
   mutable Eigen::RowVectorXd dgap_;
+  std::vector<std::vector<int>> pair_slots_;        // (pairs) slots moving either capsule
+  std::vector<std::vector<int>> group_slots_;       // (group pairs) union over its pairs
   mutable std::vector<double> penalties_;          // (pairs) p_i
   mutable std::vector<Eigen::RowVectorXd> dpenalty_;  // (pairs) dp_i/dq, (n_dof) each
 };

@@ -86,6 +86,18 @@ void RetargetParameters::gather(double const* const* parameters, double* x) cons
     for (int j = 0; j < blocks_[b].size; ++j) x[blocks_[b].offset + j] = parameters[b][j];
 }
 
+std::vector<int> RetargetParameters::slots_moving(const RobotModel& model, int link) const {
+  std::vector<int> slots;
+  while (model.link(link).parent_joint >= 0) {
+    const RobotJoint& joint = model.joint(model.link(link).parent_joint);
+    if (joint.dof >= 0 && slot_of_dof_[joint.dof] >= 0) slots.push_back(slot_of_dof_[joint.dof]);
+    link = joint.parent_link;
+  }
+  std::sort(slots.begin(), slots.end());
+  slots.erase(std::unique(slots.begin(), slots.end()), slots.end());
+  return slots;
+}
+
 void RetargetParameters::zero_jacobians(int rows, double** jacobians) const {
   for (size_t b = 0; b < blocks_.size(); ++b)
     if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + rows * blocks_[b].size, 0.0);

@@ -56,12 +56,17 @@ class RetargetParameters {
   // Zeroes Ceres' per-block Jacobians (rows, block size), row-major, skipping the null ones
   // (constant blocks).
   void zero_jacobians(int rows, double** jacobians) const;
-  // Adds scale * J_q(:, free columns) into rows [row, row + J_q.rows()) of Ceres' per-block
-  // Jacobians. J_q: (rows, n_dof), derivatives with respect to q (dq/dx is a column selection).
+  // The slots that move `link`: the free coordinates of the joints from the link up to the root,
+  // ascending. A point or direction fixed on the link has derivatives in these columns only.
+  std::vector<int> slots_moving(const RobotModel& model, int link) const;
+  // Adds scale * J_q(:, slot columns) into rows [row, row + J_q.rows()) of Ceres' per-block
+  // Jacobians, for the given slots (every other column of J_q must be zero: the terms pass
+  // slots_moving of their links). J_q: (rows, n_dof), derivatives with respect to q (dq/dx is a
+  // column selection).
   template <typename Derived>
   void add_free_columns(const Eigen::MatrixBase<Derived>& J_q, double scale, int row,
-                        double** jacobians) const {
-    for (int i = 0; i < num_x(); ++i) {
+                        const std::vector<int>& slots, double** jacobians) const {
+    for (int i : slots) {
       const SlotPlace& p = slot_place_[i];
       double* J = jacobians[p.block];
       if (!J) continue;

@@ -85,6 +85,11 @@ struct RetargetSolver::Impl : public ceres::IterationCallback {
     solver_options.logging_type = ceres::SILENT;
     solver_options.minimizer_progress_to_stdout = false;
     solver_options.update_state_every_iteration = true;  // the callback reads x
+    // With bounds, Ceres follows every trust-region step with a projected Armijo line search.
+    // Its default cubic interpolation evaluates the Jacobian at every trial point; quadratic
+    // interpolation needs only costs there (f(0), f'(0) are known): the same steps at a fraction
+    // of the evaluations.
+    solver_options.line_search_interpolation_type = ceres::QUADRATIC;
     solver_options.callbacks.push_back(this);
     std::string why;
     TT_CHECK(solver_options.IsValid(&why), why);

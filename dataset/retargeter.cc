@@ -141,6 +141,7 @@ RetargetResult Retargeter::solve_from(const Eigen::VectorXd& q_start, int seed_i
   auto run = [&](const Eigen::VectorXd& q0, bool collision, RetargetResult* r) {
     const RetargetSolver::Outcome out = solver_->solve(q0, collision);
     r->iterations += out.iterations;
+    r->rounds += out.rounds;
     r->solves += 1;
     r->cost = out.cost;
     r->q = out.q;
@@ -210,6 +211,7 @@ RetargetResult Retargeter::retarget_from(const HumanKeypoints& human_keypoints_m
   RetargetResult result = solve_from(q_start, -1);
   stats_.pairs += 1;
   stats_.iterations += result.iterations;
+  stats_.rounds += result.rounds;
   if (result.rejected) stats_.rejected += 1;
   return result;
 }
@@ -228,23 +230,26 @@ RetargetResult Retargeter::retarget(const HumanKeypoints& human_keypoints_m) {
     ++next_seed;
   }
   // Restarts only for rejected pairs: from the next nearest seeds, keeping the lowest cost.
-  int iterations = best.iterations, solves = best.solves;
+  int iterations = best.iterations, solves = best.solves, rounds = best.rounds;
   for (int restart = 0; best.rejected && restart < options_.rejected_restarts &&
                         next_seed < static_cast<int>(order.size());
        ++restart, ++next_seed) {
     RetargetResult other = solve_from(seeds_[order[next_seed]], order[next_seed]);
     iterations += other.iterations;
     solves += other.solves;
+    rounds += other.rounds;
     stats_.restarts += 1;
     if (other.cost < best.cost) best = std::move(other);
   }
   best.iterations = iterations;
   best.solves = solves;
+  best.rounds = rounds;
 
   previous_q_ = best.q;
   has_previous_ = true;
   stats_.pairs += 1;
   stats_.iterations += best.iterations;
+  stats_.rounds += best.rounds;
   if (best.rejected) stats_.rejected += 1;
   return best;
 }

@@ -70,7 +70,8 @@ struct RetargetResult {
   double max_tip_error_mm = 0.0;
   double cost = 0.0;          // final Ceres cost of the kept solve (1/2 sum r^2)
   int iterations = 0;         // Ceres iterations over every solve of this pair
-  int solves = 0;             // 1 + collision re-solve + restarts (each of active-set rounds)
+  int solves = 0;             // 1 + collision re-solve + restarts
+  int rounds = 0;             // active-set rounds (Ceres solves) over every solve of this pair
   bool collision_solve = false;  // the collision penalty was on for the kept solution
   double min_capsule_gap_m = 0.0;  // at the solution; +inf without capsules; < 0 penetration
   bool rejected = false;      // max_tip_error_mm > options.reject_tip_error_mm
@@ -84,6 +85,7 @@ struct RetargetStats {
   long collision_solves = 0;
   long restarts = 0;
   long iterations = 0;
+  long rounds = 0;
 };
 
 class Retargeter {
