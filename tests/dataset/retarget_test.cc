@@ -14,6 +14,7 @@
 #include "dataset/retarget_goals.h"
 #include "dataset/retarget_parameters.h"
 #include "dataset/retargeter.h"
+#include "render/config_reader.h"
 #include "render/error.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"
@@ -569,6 +570,48 @@ TEST_F(RetargetTest, CollisionPenaltyPushesCapsulesApart) {
   EXPECT_GT(b.min_capsule_gap_m, a.min_capsule_gap_m + 0.001);
   EXPECT_GT(b.max_tip_error_mm, a.max_tip_error_mm);  // the price: the tips move off their goals
   EXPECT_EQ(careful.stats().collision_solves, 1);
+}
+
+TEST_F(RetargetTest, PreviousWarmStartStartsFromTheLastSolution) {
+  RetargetOptions options;
+  options.warm_start = WarmStart::kPrevious;
+  Retargeter retargeter(*model_, *mapping_, options);
+  std::mt19937_64 rng(81);
+  Eigen::VectorXd q = random_q(rng);
+  while (min_gap(q) < 0.001) q = random_q(rng);
+  const RetargetResult first = retargeter.retarget(robot_keypoints(q));
+  EXPECT_GE(first.seed_index, 0);  // nothing before: the nearest seed
+  // The same hand again: the start is the answer, so the solve ends at once.
+  const RetargetResult again = retargeter.retarget(robot_keypoints(q));
+  EXPECT_EQ(again.seed_index, -1);
+  EXPECT_LE(again.iterations, 2);
+  EXPECT_LT(again.max_tip_error_mm, 1e-3);
+  retargeter.reset_previous();
+  EXPECT_GE(retargeter.retarget(robot_keypoints(q)).seed_index, 0);
+}
+
+TEST_F(RetargetTest, OptionsAreReadStrictly) {
+  const RetargetOptions o = read_retarget_options(ConfigReader::parse(
+      "warm_start: previous\nmax_iterations: 12\nreject_tip_error_mm: 20\nlinear_solver: dense_qr\n",
+      "test.yaml"));
+  EXPECT_EQ(o.warm_start, WarmStart::kPrevious);
+  EXPECT_EQ(o.max_iterations, 12);
+  EXPECT_EQ(o.reject_tip_error_mm, 20.0);
+  EXPECT_TRUE(o.dense_qr);
+  EXPECT_EQ(o.max_rounds, RetargetOptions{}.max_rounds);
+  auto error_of = [](const std::string& text) -> std::string {
+    try {
+      read_retarget_options(ConfigReader::parse(text, "test.yaml"));
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_of("reject_tip_error: 10").find("did you mean 'reject_tip_error_mm'"),
+            std::string::npos);
+  EXPECT_NE(error_of("warm_start: nearest").find("nearest_seed"), std::string::npos);
+  EXPECT_NE(error_of("max_iterations: 0").find("max_iterations"), std::string::npos);
+  EXPECT_NE(error_of("reject_tip_error_mm: -1").find("reject_tip_error_mm"), std::string::npos);
 }
 
 // Retargeting works for any URDF hand with a mapping: a two-finger hand made here.
