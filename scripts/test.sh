@@ -13,5 +13,5 @@ if ((asan)); then
   scripts/setup.sh --asan
   # The PyTorch whole-network check runs once, in the Release build above (it is slow and
   # exercises no code the other tests under ASan do not).
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j2 -E TransteleopTorchTest)
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" ctest --output-on-failure -j2 -E TransteleopTorchTest)
 fi
