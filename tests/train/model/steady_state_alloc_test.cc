@@ -16,6 +16,10 @@ namespace {
 std::atomic<long> g_news{0};  // test-only instrumentation of the global allocator
 }
 
+// AddressSanitizer owns operator new/delete itself; under it the count is not taken and the test
+// skips (the Release run of the suite checks it).
+#if !defined(__SANITIZE_ADDRESS__)
+#define TT_COUNT_ALLOCATIONS 1
 void* operator new(std::size_t n) {
   ++g_news;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -23,11 +27,15 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace transteleop {
 namespace {
 
 TEST(SteadyStateTest, TrainStepDoesNotAllocateAfterTheFirst) {
+#if !defined(TT_COUNT_ALLOCATIONS)
+  GTEST_SKIP() << "AddressSanitizer replaces operator new; allocations are counted in the Release build";
+#endif
   TransteleopConfig cfg;
   TransteleopNet net(cfg);
   Rng rng(1);
