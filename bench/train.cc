@@ -4,7 +4,9 @@
 // Prints median images/s, peak RSS and the ratio ours / PyTorch.
 //
 //   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
-//               [--no-bf16] [--no-torch]
+//               [--no-bf16] [--no-direct] [--no-torch]
+// Rows: fp32 (default kernels: Winograd for the 3x3 stride-1 convs), fp32d (direct kernels only,
+// the algorithm PyTorch uses), bf16 (bf16 matrix inputs, fp32 accumulation).
 // Each configuration runs in its own child process so its peak RSS is its own.
 #include <malloc.h>
 #include <sys/resource.h>
@@ -35,7 +37,7 @@ struct Result {
 };
 
 // Runs in the child: the timed train steps; prints the median step time to fd.
-void child_step(TransteleopVariant variant, int threads, bool bf16, int batch, int steps, int fd) {
+void child_step(TransteleopVariant variant, int threads, bool bf16, bool winograd, int batch, int steps, int fd) {
   TransteleopConfig cfg;
   cfg.variant = variant;
   TransteleopNet net(cfg);
@@ -44,6 +46,7 @@ void child_step(TransteleopVariant variant, int threads, bool bf16, int batch, i
   ThreadPool pool(threads);
   ExecContext ctx(&pool);
   ctx.bf16 = bf16;
+  ctx.winograd = winograd;
   Adam adam(net.params(), AdamOptions{});
   Tensor x({batch, 1, 96, 96}), target({batch, 1, 96, 96}), alpha({batch, 1, 96, 96}), tj({batch, 22});
   for (int64_t i = 0; i < x.size(); ++i) {
@@ -153,7 +156,7 @@ int main(int argc, char** argv) {
   int batch = 32, steps = 5;
   std::vector<std::string> variants{"compact", "paper"};
   std::vector<int> thread_counts{1, 2};
-  bool bf16 = true, torch = true;
+  bool bf16 = true, torch = true, direct = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -171,9 +174,10 @@ int main(int argc, char** argv) {
       for (auto& t : split(next())) thread_counts.push_back(std::stoi(t));
     } else if (a == "--no-bf16") bf16 = false;
     else if (a == "--no-torch") torch = false;
+    else if (a == "--no-direct") direct = false;
     else {
       std::fprintf(stderr, "unknown option '%s' (expected --batch, --steps, --variants, --threads, "
-                   "--no-bf16, --no-torch)\n", a.c_str());
+                   "--no-bf16, --no-direct, --no-torch)\n", a.c_str());
       return 2;
     }
   }
@@ -195,13 +199,19 @@ int main(int argc, char** argv) {
         torch_r = run_torch(script, v, t, batch, steps, true);
         torch_default = run_torch(script, v, t, batch, steps, false);
       }
-      for (int prec = 0; prec < (bf16 ? 2 : 1); ++prec) {
+      // fp32: the default kernels (Winograd for the 3x3 stride-1 convs); fp32d: direct kernels
+      // only (PyTorch's algorithm); bf16: bf16 matrix inputs (direct kernels).
+      std::vector<std::string> precs{"fp32"};
+      if (direct) precs.push_back("fp32d");
+      if (bf16) precs.push_back("bf16");
+      for (const std::string& prec : precs) {
         Result r;
         const std::string out = run_child(
-            [&](int fd) { child_step(variant, t, prec == 1, batch, steps, fd); }, {}, &r.peak_rss_mb, &r.ok);
+            [&](int fd) { child_step(variant, t, prec == "bf16", prec == "fp32", batch, steps, fd); }, {},
+            &r.peak_rss_mb, &r.ok);
         if (r.ok) r.img_per_s = batch / std::stod(out);
         std::printf("%-8s %-7d %-5s %10.2f %8.0f %11.2f %8.0f %9.2f %6.2f %5.2f\n", v.c_str(), t,
-                    prec ? "bf16" : "fp32", r.img_per_s, r.peak_rss_mb, torch_r.img_per_s,
+                    prec.c_str(), r.img_per_s, r.peak_rss_mb, torch_r.img_per_s,
                     torch_r.peak_rss_mb, torch_default.img_per_s,
                     torch_r.img_per_s > 0 ? r.img_per_s / torch_r.img_per_s : 0.0, load_average_1min());
         std::fflush(stdout);

@@ -19,6 +19,7 @@ struct ExecContext {
   bool training = true;  // BatchNorm uses batch statistics, Dropout drops
   bool fast = true;      // float layers use the blocked-GEMM path; false = simple reference loops
   bool bf16 = false;     // fast path feeds bf16 inputs to the matrix products (fp32 accumulate)
+  bool winograd = true;  // fp32 3x3 stride-1 convolutions (>= 16 channels) on Winograd kernels
 
   // Data-parallel training: the ranks that share the global batch. BatchNorm's training-mode
   // statistics then span the global batch (synchronised BN), so a step gives the same result

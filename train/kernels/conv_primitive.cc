@@ -29,9 +29,9 @@ using dnnl::memory;
 // weights serves all threads.
 constexpr int kCanonicalBatch = 16;
 
-using Key = std::tuple<bool, bool, int, int, int, int, int, int, int, int, int, int>;
+using Key = std::tuple<bool, bool, bool, int, int, int, int, int, int, int, int, int, int>;
 Key key_of(const ConvPrimitiveShape& s) {
-  return {s.transposed, s.bf16, s.n, s.in_channels, s.in_h, s.in_w, s.out_channels, s.out_h, s.out_w,
+  return {s.transposed, s.bf16, s.winograd, s.n, s.in_channels, s.in_h, s.in_w, s.out_channels, s.out_h, s.out_w,
           s.kernel, s.stride, s.pad};
 }
 
@@ -51,6 +51,7 @@ struct Prim {
 
 struct Entry {
   bool ok = false;
+  bool winograd = false;  // the primitives are oneDNN's Winograd ones
   memory::desc x_plain, y_plain, w_plain;          // f32 plain layouts of x, y, W
   memory::desc f_src, f_w, f_dst;                  // forward
   memory::desc d_dsrc, d_w, d_ddst;                // backward data
@@ -133,7 +134,8 @@ struct Pds {
   dnnl::primitive_desc fwd, bwd_data, bwd_weights;
 };
 
-Pds make_pds(ThreadState& st, const ConvPrimitiveShape& s, const memory::desc* fw, const memory::desc* dw) {
+Pds make_pds(ThreadState& st, const ConvPrimitiveShape& s, const memory::desc* fw, const memory::desc* dw,
+             bool winograd = false) {
   const dt in = s.bf16 ? dt::bf16 : dt::f32;
   const memory::desc src(dims_x(s), in, tag::any), dst(dims_y(s), dt::f32, tag::any),
       dst_in(dims_y(s), in, tag::any), dsrc(dims_x(s), dt::f32, tag::any),
@@ -150,16 +152,14 @@ Pds make_pds(ThreadState& st, const ConvPrimitiveShape& s, const memory::desc* f
   Pds p;
   if (!s.transposed) {
     using namespace dnnl;
+    const algorithm alg = winograd ? algorithm::convolution_winograd : algorithm::convolution_direct;
     convolution_forward::primitive_desc f(
-        convolution_forward::desc(prop_kind::forward_training, algorithm::convolution_direct, src, wf, dst,
-                                  strides, pl, pr),
-        attr, st.engine);
+        convolution_forward::desc(prop_kind::forward_training, alg, src, wf, dst, strides, pl, pr), attr,
+        st.engine);
     convolution_backward_data::primitive_desc d(
-        convolution_backward_data::desc(algorithm::convolution_direct, dsrc, wd, dst_in, strides, pl, pr), attr,
-        st.engine, f);
+        convolution_backward_data::desc(alg, dsrc, wd, dst_in, strides, pl, pr), attr, st.engine, f);
     convolution_backward_weights::primitive_desc w(
-        convolution_backward_weights::desc(algorithm::convolution_direct, src, dw_any, dst_in, strides, pl, pr),
-        attr, st.engine, f);
+        convolution_backward_weights::desc(alg, src, dw_any, dst_in, strides, pl, pr), attr, st.engine, f);
     p = {f, d, w};
   } else {
     using namespace dnnl;
@@ -181,23 +181,37 @@ Pds make_pds(ThreadState& st, const ConvPrimitiveShape& s, const memory::desc* f
 
 memory::desc weights_desc(const dnnl::primitive_desc& pd) { return pd.query_md(dnnl::query::weights_md, 0); }
 
-// The weight layouts of a layer geometry: those of its primitives at kCanonicalBatch.
-bool canonical_weights(ThreadState& st, ConvPrimitiveShape s, memory::desc* fw, memory::desc* dw) {
+bool winograd_eligible(const ConvPrimitiveShape& s) {
+  return s.winograd && !s.transposed && !s.bf16 && s.kernel == 3 && s.stride == 1;
+}
+
+// The weight layouts of a layer geometry: those of its primitives at kCanonicalBatch, and whether
+// they are the Winograd ones (asked for and available; their backward-data weight layout differs
+// from the direct one's, so the choice is made once per geometry, here).
+struct Canonical {
+  memory::desc fw, dw;
+  bool winograd = false;
+};
+
+bool canonical_weights(ThreadState& st, ConvPrimitiveShape s, Canonical* out) {
   s.n = kCanonicalBatch;
-  static thread_local std::map<Key, std::pair<memory::desc, memory::desc>> canon;
+  static thread_local std::map<Key, Canonical> canon;
   auto it = canon.find(key_of(s));
   if (it == canon.end()) {
-    std::pair<memory::desc, memory::desc> d;
-    try {
-      Pds p = make_pds(st, s, nullptr, nullptr);
-      d = {weights_desc(p.fwd), weights_desc(p.bwd_data)};
-    } catch (const dnnl::error&) {
-      d = {memory::desc(), memory::desc()};  // zero descs: unsupported
+    Canonical c;  // zero descs: unsupported
+    for (const bool wino : {true, false}) {
+      if (wino && !winograd_eligible(s)) continue;
+      try {
+        Pds p = make_pds(st, s, nullptr, nullptr, wino);
+        c = {weights_desc(p.fwd), weights_desc(p.bwd_data), wino};
+        break;
+      } catch (const dnnl::error&) {
+      }
     }
-    it = canon.emplace(key_of(s), d).first;
+    it = canon.emplace(key_of(s), c).first;
   }
-  *fw = it->second.first, *dw = it->second.second;
-  return fw->get_size() > 0;
+  *out = it->second;
+  return out->fw.get_size() > 0;
 }
 
 Entry& entry(ThreadState& st, const ConvPrimitiveShape& s) {
@@ -205,14 +219,15 @@ Entry& entry(ThreadState& st, const ConvPrimitiveShape& s) {
   if (slot) return *slot;
   slot = std::make_unique<Entry>();
   Entry& e = *slot;
-  memory::desc fw, dw;
-  if (!canonical_weights(st, s, &fw, &dw)) return e;
+  Canonical canon;
+  if (!canonical_weights(st, s, &canon)) return e;
   Pds p;
   try {
-    p = make_pds(st, s, &fw, &dw);
+    p = make_pds(st, s, &canon.fw, &canon.dw, canon.winograd);
   } catch (const dnnl::error&) {
     return e;  // e.ok stays false: the caller takes the GEMM path
   }
+  e.winograd = canon.winograd;
   e.x_plain = memory::desc(dims_x(s), dt::f32, tag::nchw);
   e.y_plain = memory::desc(dims_y(s), dt::f32, tag::nchw);
   e.w_plain = memory::desc(dims_w(s), dt::f32, s.transposed ? tag::iohw : tag::oihw);
@@ -262,6 +277,11 @@ bool conv_primitive_wanted(const ConvPrimitiveShape& s) {
 }
 
 bool conv_primitive_supported(const ConvPrimitiveShape& s) { return entry(state(), s).ok; }
+
+bool conv_primitive_is_winograd(const ConvPrimitiveShape& s) {
+  Entry& e = entry(state(), s);
+  return e.ok && e.winograd;
+}
 
 bool conv_primitive_usable(ConvPrimitiveShape s, int threads) {
   if (!conv_primitive_wanted(s)) return false;

@@ -25,6 +25,10 @@ struct ConvPrimitiveShape {
   int n = 0, in_channels = 0, in_h = 0, in_w = 0;
   int out_channels = 0, out_h = 0, out_w = 0;
   int kernel = 0, stride = 1, pad = 0;
+  // Ask for oneDNN's Winograd F(4x4, 3x3) kernels (3x3, stride 1, fp32): 1.4-1.9x the direct ones
+  // on the 512-channel 8x8 -> 6x6 residual convs, with rounding differences of about 1e-6 of the
+  // output scale. Shapes without a Winograd kernel take the direct ones.
+  bool winograd = false;
 };
 
 // A 64-byte aligned grow-only byte buffer (oneDNN's JIT kernels prefer aligned operands).
@@ -57,6 +61,9 @@ bool conv_primitive_supported(const ConvPrimitiveShape& s);
 // Whether the primitives take the whole batch s.n split over `threads` the way
 // ThreadPool::parallel_for splits it (wanted, and supported for every chunk size).
 bool conv_primitive_usable(ConvPrimitiveShape s, int threads);
+
+// Whether shape s runs on the Winograd kernels (asked for, and oneDNN has them for it).
+bool conv_primitive_is_winograd(const ConvPrimitiveShape& s);
 
 // Reorders the plain weights W into *w for the primitives of every chunk of the batch s.n split
 // over `threads` (the weight layouts are fixed per layer geometry). Requires conv_primitive_usable.

@@ -101,9 +101,11 @@ void backward_reference(Conv2dT<T>& L, const TensorT<T>& x, const TensorT<T>& dy
         }
 }
 
-ConvPrimitiveShape primitive_shape(const Conv2dT<float>& L, const Shape& xs, const Shape& ys, bool bf16) {
+ConvPrimitiveShape primitive_shape(const Conv2dT<float>& L, const Shape& xs, const Shape& ys,
+                                   const ExecContext& ctx) {
   ConvPrimitiveShape s;
-  s.bf16 = bf16;
+  s.bf16 = ctx.bf16;
+  s.winograd = ctx.winograd;
   s.n = xs[0], s.in_channels = xs[1], s.in_h = xs[2], s.in_w = xs[3];
   s.out_channels = ys[1], s.out_h = ys[2], s.out_w = ys[3];
   s.kernel = L.kernel, s.stride = L.stride, s.pad = L.padding;
@@ -313,7 +315,7 @@ void Conv2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, C
   c->x = &x;
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
-      const ConvPrimitiveShape s = primitive_shape(*this, x.shape(), y->shape(), ctx.bf16);
+      const ConvPrimitiveShape s = primitive_shape(*this, x.shape(), y->shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads())) return forward_primitive(ctx, *this, s, x, y, c);
       if (use_direct(*this)) return forward_direct(ctx, *this, x, y);
       return forward_fast(ctx, *this, x, y, c);
@@ -328,7 +330,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
            " does not match the forward output");
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
-      const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx.bf16);
+      const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads()))
         return backward_primitive(ctx, *this, s, *c.x, dy, c, dx);
       if (use_direct(*this)) return backward_direct(ctx, *this, *c.x, dy, dx);

@@ -132,6 +132,59 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
   EXPECT_GE(used, 8) << "most trials must take the primitive path";
 }
 
+// oneDNN's Winograd kernels (3x3, stride 1, fp32; the residual blocks' convs) against the
+// reference and the direct primitives: random channel counts off the 16-channel blocking, padded
+// and unpadded, odd maps, 2 and 3 threads. Winograd rounds differently from the direct sum, so it
+// is held to 1e-5 of the output scale and required to differ from the direct result.
+TEST(Conv2dTest, WinogradPathMatchesReference) {
+  Rng rng(11);
+  int used = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    ThreadPool pool(2 + trial % 2);
+    ExecContext ref(&pool), wino(&pool), direct(&pool);
+    ref.fast = false;
+    direct.winograd = false;
+    const int cin = 16 * (1 + int(rng.index(3))), cout = 16 * (1 + int(rng.index(3))), p = int(rng.index(2));
+    const int h = 4 + int(rng.index(11)), w = 4 + int(rng.index(11)), n = 1 + int(rng.index(5));
+    const bool bias = rng.bernoulli(0.5);
+    Conv2d L(cin, cout, 3, 1, p, bias);
+    L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
+    if (bias) L.b = tensor_cast<float>(random_tensor(L.b.shape(), &rng));
+    Tensor x = tensor_cast<float>(random_tensor({n, cin, h, w}, &rng));
+    const Shape ys = L.output_shape(x.shape());
+    Tensor dy = tensor_cast<float>(random_tensor(ys, &rng));
+    ConvPrimitiveShape ps;
+    ps.n = n - n / pool.num_threads() * (pool.num_threads() - 1);  // the last chunk
+    ps.in_channels = cin, ps.in_h = h, ps.in_w = w, ps.out_channels = cout, ps.out_h = ys[2];
+    ps.out_w = ys[3], ps.kernel = 3, ps.stride = 1, ps.pad = p, ps.winograd = true;
+    const bool is_wino = conv_primitive_is_winograd(ps);
+    used += is_wino;
+    Tensor y[3], dx[3], dW[3], db[3];
+    ExecContext* ctxs[3] = {&ref, &wino, &direct};
+    for (int i = 0; i < 3; ++i) {
+      Conv2d::Cache c;
+      L.dW.zero();
+      if (bias) L.db.zero();
+      L.forward(*ctxs[i], x, &y[i], &c);
+      L.backward(*ctxs[i], dy, c, &dx[i]);
+      dW[i] = L.dW;
+      db[i] = L.db;
+    }
+    for (int i = 1; i < 3; ++i) {
+      EXPECT_LT(testing::max_rel_diff(y[i], y[0]), 1e-5) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(dx[i], dx[0]), 1e-5) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(dW[i], dW[0]), 1e-5) << "trial " << trial << " ctx " << i;
+      if (bias) {
+        EXPECT_LT(testing::max_rel_diff(db[i], db[0]), 1e-5) << "trial " << trial << " ctx " << i;
+      }
+    }
+    if (is_wino) {
+      EXPECT_GT(testing::max_rel_diff(y[1], y[2]), 0) << "Winograd really was used, trial " << trial;
+    }
+  }
+  EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
+}
+
 // The direct loops of thin-output unpadded layers (the 32 -> 1 output conv's kind) against the
 // reference: widths below, at and above the 64-column segments and off the 16-lane vectors.
 TEST(Conv2dTest, DirectThinOutputPathMatchesReference) {

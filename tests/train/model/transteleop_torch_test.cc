@@ -56,7 +56,7 @@ double rel_error(const Tensor& ours, const Tensor& ref) {
 }
 
 // Our outputs, loss, gradients and updated BN buffers under the names the dump uses.
-std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref, bool training) {
+std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref, bool training, bool winograd) {
   TransteleopConfig cfg;
   cfg.dropout = 0;
   TransteleopNet net(cfg);
@@ -75,6 +75,7 @@ std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref,
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   ctx.training = training;
+  ctx.winograd = winograd;
   Rng rng(0);
   auto out = net.forward(ctx, ref.at("input"), &rng);
   Tensor d_image, d_joints;
@@ -92,45 +93,52 @@ std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref,
   return r;
 }
 
-// Compares our fp32 step with PyTorch's fp32 and float64 steps on the same weights and batch.
+// Compares our fp32 step with PyTorch's fp32 and float64 steps on the same weights and batch,
+// twice: with the direct convolution kernels (PyTorch's algorithm: everything checked, outputs
+// and loss also directly against PyTorch fp32), and with the Winograd kernels our training uses
+// by default for the residual convs (they round differently from a direct sum: every tensor is
+// held to the same bound against float64, the outputs to 1e-3 of PyTorch fp32).
 void compare_with_pytorch(bool training) {
   const std::string mode = training ? "" : "--eval";
   const auto ref32 = torch_dump(mode);
   const auto ref64 = torch_dump(mode + " --double");
-  const auto ours = run_ours(ref32, training);
-  int grads = 0;
-  double worst_ratio = 0, worst_direct = 0;
-  std::string worst_name;
-  for (auto& [name, t] : ours) {
-    grads += name.rfind("grad:", 0) == 0;
-    const double e_ours = rel_error(t, ref64.at(name));
-    const double e_torch = rel_error(ref32.at(name), ref64.at(name));
-    if (e_torch > 0.5) {
-      // PyTorch's fp32 value is noise around an exact zero (a bias in front of a training-mode
-      // BatchNorm, whose gradient vanishes): ours must be noise of the same size.
-      double n_ours = 0, n_torch = 0;
-      for (int64_t i = 0; i < t.size(); ++i) {
-        n_ours += double(t[i]) * t[i];
-        n_torch += double(ref32.at(name)[i]) * ref32.at(name)[i];
+  for (const bool winograd : {false, true}) {
+    const auto ours = run_ours(ref32, training, winograd);
+    const char* kernels = winograd ? "winograd" : "direct";
+    int grads = 0;
+    double worst_ratio = 0, worst_direct = 0;
+    std::string worst_name;
+    for (auto& [name, t] : ours) {
+      grads += name.rfind("grad:", 0) == 0;
+      const double e_ours = rel_error(t, ref64.at(name));
+      const double e_torch = rel_error(ref32.at(name), ref64.at(name));
+      if (e_torch > 0.5) {
+        // PyTorch's fp32 value is noise around an exact zero (a bias in front of a training-mode
+        // BatchNorm, whose gradient vanishes): ours must be noise of the same size.
+        double n_ours = 0, n_torch = 0;
+        for (int64_t i = 0; i < t.size(); ++i) {
+          n_ours += double(t[i]) * t[i];
+          n_torch += double(ref32.at(name)[i]) * ref32.at(name)[i];
+        }
+        EXPECT_LE(std::sqrt(n_ours), 10 * std::sqrt(n_torch) + 1e-12) << kernels << " " << name << " should vanish";
+        continue;
       }
-      EXPECT_LE(std::sqrt(n_ours), 10 * std::sqrt(n_torch) + 1e-12) << name << " should vanish";
-      continue;
+      EXPECT_LE(e_ours, std::max(2 * e_torch, 1e-4))
+          << kernels << " " << name << ": ours vs float64 " << e_ours << ", PyTorch fp32 vs float64 " << e_torch;
+      worst_direct = std::max(worst_direct, rel_error(t, ref32.at(name)));
+      const double ratio = e_ours / std::max(e_torch, 1e-4);
+      if (ratio > worst_ratio) worst_ratio = ratio, worst_name = name;
     }
-    EXPECT_LE(e_ours, std::max(2 * e_torch, 1e-4))
-        << name << ": ours vs float64 " << e_ours << ", PyTorch fp32 vs float64 " << e_torch;
-    worst_direct = std::max(worst_direct, rel_error(t, ref32.at(name)));
-    const double ratio = e_ours / std::max(e_torch, 1e-4);
-    if (ratio > worst_ratio) worst_ratio = ratio, worst_name = name;
+    EXPECT_EQ(grads, int(std::count_if(ref32.begin(), ref32.end(), [](auto& kv) {
+                return kv.first.rfind("grad:", 0) == 0;
+              })));
+    // The forward is well conditioned: outputs and loss match PyTorch fp32 directly.
+    for (const char* name : {"out_image", "out_joints", "loss"})
+      EXPECT_LT(rel_error(ours.at(name), ref32.at(name)), winograd ? 1e-3 : 2e-4) << kernels << " " << name;
+    std::printf("%s mode, %s kernels: %zu tensors; worst (ours vs f64) / max(torch f32 vs f64, 1e-4) = "
+                "%.3g (%s); worst ours vs torch f32 = %.3g\n",
+                training ? "train" : "eval", kernels, ours.size(), worst_ratio, worst_name.c_str(), worst_direct);
   }
-  EXPECT_EQ(grads, int(std::count_if(ref32.begin(), ref32.end(), [](auto& kv) {
-              return kv.first.rfind("grad:", 0) == 0;
-            })));
-  // The forward is well conditioned: outputs and loss match PyTorch fp32 directly.
-  for (const char* name : {"out_image", "out_joints", "loss"})
-    EXPECT_LT(rel_error(ours.at(name), ref32.at(name)), 2e-4) << name;
-  std::printf("%s mode: %zu tensors; worst (ours vs f64) / max(torch f32 vs f64, 1e-4) = %.3g "
-              "(%s); worst ours vs torch f32 = %.3g\n",
-              training ? "train" : "eval", ours.size(), worst_ratio, worst_name.c_str(), worst_direct);
 }
 
 TEST(TransteleopTorchTest, EvalModeStepMatchesPyTorch) {
