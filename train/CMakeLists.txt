@@ -3,6 +3,9 @@ file(GLOB_RECURSE TT_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 if(TT_TRAIN_SOURCES)
   add_library(tt_train STATIC ${TT_TRAIN_SOURCES})
   target_include_directories(tt_train PUBLIC ${CMAKE_SOURCE_DIR})
+  # Adam's update takes a square root per parameter: without errno semantics it vectorises
+  # (vsqrtps instead of a scalar vsqrtss with a branch to sqrtf); nothing reads errno there.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam.cc PROPERTIES COMPILE_OPTIONS -fno-math-errno)
   # oneDNN (Debian libdnnl-dev) for the blocked fp32 sgemm and the bf16 matmul; it is built
 # against libgomp, whose omp_set_num_threads keeps each call on the calling thread.
 find_library(TT_DNNL_LIBRARY dnnl REQUIRED)

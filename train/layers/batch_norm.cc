@@ -42,6 +42,62 @@ double row_sum(int64_t n, F&& f) {
   return s;
 }
 
+// The per-row passes, as functions of pointers and values so that they vectorise (inside the
+// parallel_for lambdas, captured references defeat GCC's vectoriser). y may be x and dx may be dy
+// (in place): element i is read before it is written, so there is no dependence across i.
+template <typename T>
+void normalize_row(int64_t n, const T* x, T* y, T* __restrict xhat, T mean, T inv, T g, T bt, T slope) {
+#pragma GCC ivdep
+  for (int64_t i = 0; i < n; ++i) {
+    const T xh = (x[i] - mean) * inv;
+    xhat[i] = xh;
+    const T z = g * xh + bt;
+    y[i] = z > T(0) ? z : slope * z;
+  }
+}
+// dx = k (dy - a - xhat b)
+template <typename T>
+void input_grad_row(int64_t n, const T* dy, const T* __restrict xhat, T* dx, T k, T a, T b) {
+#pragma GCC ivdep
+  for (int64_t i = 0; i < n; ++i) dx[i] = k * (dy[i] - a - xhat[i] * b);
+}
+// The same with dy through the fused activation: dz = dy where z = g xhat + bt > 0, slope dy elsewhere.
+template <typename T>
+void input_grad_row_act(int64_t n, const T* dy, const T* __restrict xhat, T* dx, T k, T a, T b, T g, T bt,
+                        T slope) {
+#pragma GCC ivdep
+  for (int64_t i = 0; i < n; ++i) {
+    const T d = dy[i];
+    const T dz = g * xhat[i] + bt > T(0) ? d : slope * d;
+    dx[i] = k * (dz - a - xhat[i] * b);
+  }
+}
+
+// sum(dz) and sum(dz xhat) over a row, added to *s_dz and *s_dzx, with dz = dy, or with act dy
+// through the fused activation; the lanes of row_sum, both sums in one pass.
+template <typename T>
+void grad_sums_row(int64_t n, const T* __restrict dy, const T* __restrict xhat, T g, T bt, T slope, bool act,
+                   double* s_dz, double* s_dzx) {
+  double a[kLanes] = {}, b[kLanes] = {};
+  auto dz = [=](int64_t i) { return !act || g * xhat[i] + bt > T(0) ? dy[i] : slope * dy[i]; };
+  int64_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (int l = 0; l < kLanes; ++l) {
+      const T d = dz(i + l);
+      a[l] += d;
+      b[l] += double(d) * xhat[i + l];
+    }
+  double sa = 0, sb = 0;
+  for (int l = 0; l < kLanes; ++l) sa += a[l], sb += b[l];
+  for (; i < n; ++i) {
+    const T d = dz(i);
+    sa += d;
+    sb += double(d) * xhat[i];
+  }
+  *s_dz += sa;
+  *s_dzx += sb;
+}
+
 // x viewed as (N, C, S): S = H*W for maps, 1 for features.
 int64_t spatial(const Shape& s) {
   int64_t n = 1;
@@ -117,12 +173,7 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
       const T m = T(mean), g = gamma[ch], bt = beta[ch];
       for (int n = 0; n < N; ++n) {
         const int64_t off = (int64_t(n) * channels + ch) * S;
-        for (int64_t i = 0; i < S; ++i) {
-          const T xh = (x[off + i] - m) * inv;
-          c->xhat[off + i] = xh;
-          const T z = g * xh + bt;
-          (*y)[off + i] = z > T(0) ? z : post_slope * z;
-        }
+        normalize_row(S, x.data() + off, y->data() + off, c->xhat.data() + off, m, inv, g, bt, post_slope);
       }
     }
   });
@@ -134,21 +185,22 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
 // sums (the training loop's gradient reduction adds the ranks' parameter gradients).
 template <typename T>
 void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c,
-                             TensorT<T>* dx) {
+                             TensorT<T>* dx, T post_slope) {
   const Shape& s = c.xhat.shape();
   TT_CHECK(dy.shape() == s, "batch norm backward: dy ", dy.shape(), " expected ", s);
   const int N = s[0];
   const int64_t S = spatial(s);
   if (dx) dx->resize(s);
   stats_.resize(2 * size_t(channels) + 1);
+  const bool act = post_slope != T(1);
   ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
     for (int64_t ch = c0; ch < c1; ++ch) {
+      const T g = gamma[ch], bt = beta[ch];
       double sum_dy = 0, sum_dy_xhat = 0;
       for (int n = 0; n < N; ++n) {
         const T* d = dy.data() + (int64_t(n) * channels + ch) * S;
         const T* xh = c.xhat.data() + (int64_t(n) * channels + ch) * S;
-        sum_dy += row_sum<T>(S, [&](int64_t i) { return d[i]; });
-        sum_dy_xhat += row_sum<T>(S, [&](int64_t i) { return double(d[i]) * xh[i]; });
+        grad_sums_row(S, d, xh, g, bt, act ? post_slope : T(1), act, &sum_dy, &sum_dy_xhat);
       }
       dgamma[ch] += T(sum_dy_xhat);
       dbeta[ch] += T(sum_dy);
@@ -165,20 +217,17 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
   }
   ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
     for (int64_t ch = c0; ch < c1; ++ch) {
-      const T g = gamma[ch], inv = c.invstd[ch];
-      if (c.training) {
-        const T k = g * inv, mean_dy = T(stats_[2 * ch] / M),
-                mean_dy_xhat = T(stats_[2 * ch + 1] / M);
-        for (int n = 0; n < N; ++n) {
-          const int64_t off = (int64_t(n) * channels + ch) * S;
-          for (int64_t i = 0; i < S; ++i)
-            (*dx)[off + i] = k * (dy[off + i] - mean_dy - c.xhat[off + i] * mean_dy_xhat);
-        }
-      } else {
-        for (int n = 0; n < N; ++n) {
-          const int64_t off = (int64_t(n) * channels + ch) * S;
-          for (int64_t i = 0; i < S; ++i) (*dx)[off + i] = g * inv * dy[off + i];
-        }
+      const T g = gamma[ch], bt = beta[ch], inv = c.invstd[ch];
+      // dx = k (dz - a - xhat b); eval mode: a = b = 0 (constant statistics).
+      const T k = g * inv;
+      const T a = c.training ? T(stats_[2 * ch] / M) : T(0);
+      const T b = c.training ? T(stats_[2 * ch + 1] / M) : T(0);
+      for (int n = 0; n < N; ++n) {
+        const int64_t off = (int64_t(n) * channels + ch) * S;
+        if (act)
+          input_grad_row_act(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b, g, bt, post_slope);
+        else
+          input_grad_row(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b);
       }
     }
   });

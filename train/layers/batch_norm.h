@@ -34,7 +34,11 @@ struct BatchNormT {
   // post_slope fuses a (leaky) ReLU into the output pass: y = z > 0 ? z : post_slope * z for the
   // normalised z (1 = no activation, 0 = ReLU, 0.2 = LeakyReLU(0.2)). xhat is always pre-activation.
   void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c, T post_slope = T(1));
-  void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
+  // post_slope: the forward's; dy is then the gradient of the activated output y, and the
+  // activation's derivative (1 where z > 0, post_slope elsewhere, with z = gamma xhat + beta
+  // recomputed from xhat) is applied on the fly, so no separate activation backward pass runs.
+  void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx,
+                T post_slope = T(1));
   std::vector<ParamRefT<T>> params();
   std::vector<ParamRefT<T>> buffers();  // running statistics (grad = nullptr)
 

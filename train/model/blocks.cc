@@ -24,12 +24,31 @@ void activation_forward(ExecContext& ctx, Activation a, Tensor* y) {
 }
 
 namespace {
-// BN followed by act as one pass when act is a (leaky) ReLU; true if act was fused.
+// BN and a following (leaky) ReLU run as one pass forward and one backward (BatchNorm's
+// post_slope); other activations run after BN.
+bool bn_fuses(Activation act) {
+  return act == Activation::kNone || act == Activation::kReLU || act == Activation::kLeakyReLU;
+}
+float bn_slope(Activation act) {
+  return act == Activation::kReLU ? 0.f : act == Activation::kLeakyReLU ? 0.2f : 1.f;
+}
+// BN (in place: BN keeps xhat itself) and act; true if act was fused.
 bool bn_forward_fused(ExecContext& ctx, BatchNorm& bn, Activation act, Tensor* y, BatchNorm::Cache* c) {
-  const bool fuse = act == Activation::kNone || act == Activation::kReLU || act == Activation::kLeakyReLU;
-  const float slope = act == Activation::kReLU ? 0.f : act == Activation::kLeakyReLU ? 0.2f : 1.f;
-  bn.forward(ctx, *y, y, c, fuse ? slope : 1.f);  // in place: BN keeps xhat itself
-  return fuse;
+  bn.forward(ctx, *y, y, c, bn_fuses(act) ? bn_slope(act) : 1.f);
+  return bn_fuses(act);
+}
+// The gradient at BN's input from dy at the block's output (act after BN); in grad (may be dy's
+// storage only if dy is grad). No copy of dy: a separate activation backward writes grad, and BN
+// works in place.
+const Tensor& bn_backward_fused(ExecContext& ctx, BatchNorm& bn, Activation act, const BatchNorm::Cache& c,
+                                const Tensor& y, const Tensor& dy, Tensor* grad) {
+  if (bn_fuses(act)) {
+    bn.backward(ctx, dy, c, grad, bn_slope(act));
+  } else {
+    const Tensor& g = activation_backward(ctx, act, y, dy, grad);
+    bn.backward(ctx, g, c, grad);
+  }
+  return *grad;
 }
 }  // namespace
 
@@ -80,12 +99,8 @@ const Tensor& ConvBlock::forward(ExecContext& ctx, const Tensor& x) {
 }
 
 void ConvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  // No copy of dy: the activation's backward reads dy and writes grad_, BN works in place.
-  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
-  if (has_bn) {
-    bn.backward(ctx, *g, bn_cache_, &grad_);
-    g = &grad_;
-  }
+  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
+                           : &activation_backward(ctx, act, out_, dy, &grad_);
   if (pad.pad > 0) {
     conv.backward(ctx, *g, conv_cache_, dx ? &dpadded_ : nullptr);
     if (dx) pad.backward(ctx, dpadded_, pad_cache_, dx);
@@ -116,11 +131,8 @@ const Tensor& DeconvBlock::forward(ExecContext& ctx, const Tensor& x) {
 }
 
 void DeconvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
-  if (has_bn) {
-    bn.backward(ctx, *g, bn_cache_, &grad_);
-    g = &grad_;
-  }
+  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
+                           : &activation_backward(ctx, act, out_, dy, &grad_);
   deconv.backward(ctx, *g, deconv_cache_, dx);
 }
 
@@ -145,11 +157,8 @@ const Tensor& LinearBlock::forward(ExecContext& ctx, const Tensor& x) {
 }
 
 void LinearBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  const Tensor* g = &activation_backward(ctx, act, out_, dy, &grad_);
-  if (has_bn) {
-    bn.backward(ctx, *g, bn_cache_, &grad_);
-    g = &grad_;
-  }
+  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
+                           : &activation_backward(ctx, act, out_, dy, &grad_);
   fc.backward(ctx, *g, fc_cache_, dx);
 }
 

@@ -10,7 +10,7 @@ using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
 
-void check_bn(const Shape& shape, bool training, uint64_t seed) {
+void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slope = 1) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   ctx.training = training;
@@ -26,13 +26,13 @@ void check_bn(const Shape& shape, bool training, uint64_t seed) {
   auto loss = [&] {
     TensorD y;
     BatchNormT<double>::Cache c;
-    L.forward(ctx, x, &y, &c);
+    L.forward(ctx, x, &y, &c, post_slope);
     return testing::dot(y, r);
   };
   TensorD y, dx;
   BatchNormT<double>::Cache c;
-  L.forward(ctx, x, &y, &c);
-  L.backward(ctx, r, c, &dx);
+  L.forward(ctx, x, &y, &c, post_slope);
+  L.backward(ctx, r, c, &dx, post_slope);
   std::vector<GradVar> vars{{"x", &x, &dx}, {"gamma", &L.gamma, &L.dgamma}, {"beta", &L.beta, &L.dbeta}};
   EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng));
   if (!training) {
@@ -44,6 +44,47 @@ TEST(BatchNormTest, GradientsTrain2d) { check_bn({3, 2, 3, 2}, true, 31); }
 TEST(BatchNormTest, GradientsEval2d) { check_bn({3, 2, 3, 2}, false, 32); }
 TEST(BatchNormTest, GradientsTrain1d) { check_bn({4, 5}, true, 33); }
 TEST(BatchNormTest, GradientsEval1d) { check_bn({4, 5}, false, 34); }
+// The fused (leaky) ReLU after the normalisation, forward and backward.
+TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) { check_bn({3, 2, 3, 2}, true, 36, 0.2); }
+TEST(BatchNormTest, GradientsTrainFusedReLU) { check_bn({3, 2, 3, 2}, true, 37, 0); }
+TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) { check_bn({4, 5}, false, 38, 0.2); }
+
+// The fused activation gives what BN followed by a separate activation gives (float, in place as
+// the model's blocks run it, odd map sizes for the vector loops' tails).
+TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
+  ThreadPool pool(2);
+  for (const bool training : {true, false}) {
+    for (const float slope : {0.f, 0.2f}) {
+      ExecContext ctx(&pool);
+      ctx.training = training;
+      Rng rng(40);
+      BatchNorm fused(5), plain(5);
+      fused.gamma = tensor_cast<float>(random_tensor(fused.gamma.shape(), &rng, 0.5, 1.5));
+      fused.beta = tensor_cast<float>(random_tensor(fused.beta.shape(), &rng));
+      plain.gamma = fused.gamma, plain.beta = fused.beta;
+      const Tensor x = tensor_cast<float>(random_tensor({3, 5, 7, 9}, &rng, -2, 2));
+      const Tensor dy = tensor_cast<float>(random_tensor(x.shape(), &rng));
+      Tensor y_fused = x, dx_fused;
+      BatchNorm::Cache cf;
+      fused.forward(ctx, y_fused, &y_fused, &cf, slope);
+      fused.backward(ctx, dy, cf, &dx_fused, slope);
+      Tensor y_plain, dz, dx_plain;
+      BatchNorm::Cache cp;
+      plain.forward(ctx, x, &y_plain, &cp);
+      dz.resize(x.shape());
+      for (int64_t i = 0; i < x.size(); ++i) {
+        dz[i] = y_plain[i] > 0 ? dy[i] : slope * dy[i];
+        y_plain[i] = y_plain[i] > 0 ? y_plain[i] : slope * y_plain[i];
+      }
+      plain.backward(ctx, dz, cp, &dx_plain);
+      EXPECT_LT(testing::max_rel_diff(y_fused, y_plain), 1e-6) << training << " " << slope;
+      EXPECT_LT(testing::max_rel_diff(dx_fused, dx_plain), 1e-5) << training << " " << slope;
+      EXPECT_LT(testing::max_rel_diff(fused.dgamma, plain.dgamma), 1e-5) << training << " " << slope;
+      EXPECT_LT(testing::max_rel_diff(fused.dbeta, plain.dbeta), 1e-5) << training << " " << slope;
+      EXPECT_GT(testing::max_rel_diff(dx_fused, dy), 0.01);  // the gradient did pass through BN
+    }
+  }
+}
 
 TEST(BatchNormTest, TrainingNormalisesAndUpdatesRunningStatistics) {
   ThreadPool pool(1);
