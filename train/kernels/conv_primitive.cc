@@ -330,35 +330,34 @@ void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const C
   reorder(st, e.f_dst_to_y, sp, dst, y);
 }
 
-void conv_primitive_backward_data(const ConvPrimitiveShape& s, const float* dy, const ConvPrimitiveWeights& w,
-                                  float* dx) {
+void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const float* dy,
+                             const ConvPrimitiveWeights& w, float* dW, float* dx) {
   ThreadState& st = state();
   Entry& e = entry(st, s);
-  TT_CHECK(e.ok, "conv_primitive_backward_data on an unsupported shape");
+  TT_CHECK(e.ok, "conv_primitive_backward on an unsupported shape");
   memory& sp = scratch(st, e);
-  const void* ddst = reorder(st, e.dy_to_d, sp, dy, st.act_b.reserve(int64_t(e.d_ddst.get_size())));
-  void* dsrc = e.d_dsrc_to_dx.identity ? static_cast<void*>(dx) : st.act_c.reserve(int64_t(e.d_dsrc.get_size()));
+  // Weights: src in act_a, diff_dst in act_c.
+  const void* src = reorder(st, e.x_to_w, sp, x, st.act_a.reserve(int64_t(e.w_src.get_size())));
+  const void* ddst_w = reorder(st, e.dy_to_w, sp, dy, st.act_c.reserve(int64_t(e.w_ddst.get_size())));
+  void* dw = e.dw_to_plain.identity ? static_cast<void*>(dW) : st.dw.reserve(int64_t(e.w_dw.get_size()));
+  run(st, e.bwd_weights,
+      {{DNNL_ARG_SRC, &e.m_w_src, src}, {DNNL_ARG_DIFF_DST, &e.m_w_ddst, ddst_w},
+       {DNNL_ARG_DIFF_WEIGHTS, &e.m_w_dw, dw}, {DNNL_ARG_SCRATCHPAD, &sp, sp.get_data_handle()}},
+      "convolution backward weights");
+  reorder(st, e.dw_to_plain, sp, dw, dW);
+  if (!dx) return;
+  // Data: the reordered dy is shared when both primitives take the same layout (the usual case);
+  // diff_src goes to act_a (src is no longer needed).
+  const void* ddst = e.d_ddst == e.w_ddst
+                         ? ddst_w
+                         : reorder(st, e.dy_to_d, sp, dy, st.act_b.reserve(int64_t(e.d_ddst.get_size())));
+  void* dsrc = e.d_dsrc_to_dx.identity ? static_cast<void*>(dx) : st.act_a.reserve(int64_t(e.d_dsrc.get_size()));
   run(st, e.bwd_data,
       {{DNNL_ARG_DIFF_DST, &e.m_d_ddst, ddst},
        {DNNL_ARG_WEIGHTS, &e.m_d_w, w.shared ? w.forward.data() : w.backward_data.data()},
        {DNNL_ARG_DIFF_SRC, &e.m_d_dsrc, dsrc}, {DNNL_ARG_SCRATCHPAD, &sp, sp.get_data_handle()}},
       "convolution backward data");
   reorder(st, e.d_dsrc_to_dx, sp, dsrc, dx);
-}
-
-void conv_primitive_backward_weights(const ConvPrimitiveShape& s, const float* x, const float* dy, float* dW) {
-  ThreadState& st = state();
-  Entry& e = entry(st, s);
-  TT_CHECK(e.ok, "conv_primitive_backward_weights on an unsupported shape");
-  memory& sp = scratch(st, e);
-  const void* src = reorder(st, e.x_to_w, sp, x, st.act_a.reserve(int64_t(e.w_src.get_size())));
-  const void* ddst = reorder(st, e.dy_to_w, sp, dy, st.act_c.reserve(int64_t(e.w_ddst.get_size())));
-  void* dw = e.dw_to_plain.identity ? static_cast<void*>(dW) : st.dw.reserve(int64_t(e.w_dw.get_size()));
-  run(st, e.bwd_weights,
-      {{DNNL_ARG_SRC, &e.m_w_src, src}, {DNNL_ARG_DIFF_DST, &e.m_w_ddst, ddst},
-       {DNNL_ARG_DIFF_WEIGHTS, &e.m_w_dw, dw}, {DNNL_ARG_SCRATCHPAD, &sp, sp.get_data_handle()}},
-      "convolution backward weights");
-  reorder(st, e.dw_to_plain, sp, dw, dW);
 }
 
 }  // namespace transteleop

@@ -73,11 +73,10 @@ void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const flo
 // y = conv(x) (no bias).
 void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const ConvPrimitiveWeights& w,
                             float* y);
-// dx = conv^T(dy): the gradient with respect to x (overwritten).
-void conv_primitive_backward_data(const ConvPrimitiveShape& s, const float* dy,
-                                  const ConvPrimitiveWeights& w, float* dx);
-// dW = the weight gradient of this chunk in the plain layout of W (overwritten, not added).
-void conv_primitive_backward_weights(const ConvPrimitiveShape& s, const float* x, const float* dy,
-                                     float* dW);
+// dW = the weight gradient of this chunk in the plain layout of W (overwritten, not added), and,
+// unless dx is null, dx = conv^T(dy), the gradient with respect to x (overwritten). dy is
+// reordered once for both when the two primitives take the same layout.
+void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const float* dy,
+                             const ConvPrimitiveWeights& w, float* dW, float* dx);
 
 }  // namespace transteleop

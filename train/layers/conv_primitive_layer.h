@@ -44,12 +44,12 @@ void backward_primitive(ExecContext& ctx, Layer& L, ConvPrimitiveShape s, const 
     sc.n = int(n1 - n0);
     const float* dyc = dy.data() + n0 * y_img;
     reduce.beta_for(t);  // the part is overwritten (written once per thread)
-    conv_primitive_backward_weights(sc, x.data() + n0 * x_img, dyc, reduce.weight_part(t));
+    conv_primitive_backward(sc, x.data() + n0 * x_img, dyc, c.W_prim, reduce.weight_part(t),
+                            dx ? dx->data() + n0 * x_img : nullptr);
     if (float* db_t = reduce.bias_part(t))
       for (int64_t n = 0; n < n1 - n0; ++n)
         for (int o = 0; o < L.out_channels; ++o)
           for (int64_t p = 0; p < hw; ++p) db_t[o] += dyc[n * y_img + o * hw + p];
-    if (dx) conv_primitive_backward_data(sc, dyc, c.W_prim, dx->data() + n0 * x_img);
   });
   reduce.add_into(&L.dW, L.has_bias ? &L.db : nullptr);
 }
