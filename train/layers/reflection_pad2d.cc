@@ -4,6 +4,22 @@ namespace transteleop {
 
 namespace {
 inline int reflect(int i, int n) { return i < 0 ? -i : (i >= n ? 2 * n - 2 - i : i); }
+
+// One output row from input row x (W wide): the reflected left border, the row itself (a
+// contiguous copy the compiler vectorises), the reflected right border.
+template <typename T>
+void pad_row(const T* __restrict x, T* __restrict y, int W, int pad) {
+  for (int j = 0; j < pad; ++j) y[j] = x[pad - j];
+  for (int j = 0; j < W; ++j) y[pad + j] = x[j];
+  for (int j = 0; j < pad; ++j) y[pad + W + j] = x[W - 2 - j];
+}
+// Its adjoint: adds output-row gradient dy into input-row gradient dx.
+template <typename T>
+void pad_row_backward(const T* __restrict dy, T* __restrict dx, int W, int pad) {
+  for (int j = 0; j < W; ++j) dx[j] += dy[pad + j];
+  for (int j = 0; j < pad; ++j) dx[pad - j] += dy[j];
+  for (int j = 0; j < pad; ++j) dx[W - 2 - j] += dy[pad + W + j];
+}
 }  // namespace
 
 template <typename T>
@@ -19,10 +35,8 @@ void ReflectionPad2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT
     for (int64_t nc = b; nc < e; ++nc) {
       const T* xp = x.data() + nc * H * W;
       T* yp = y->data() + nc * OH * OW;
-      for (int oh = 0; oh < OH; ++oh) {
-        const T* xr = xp + int64_t(reflect(oh - pad, H)) * W;
-        for (int ow = 0; ow < OW; ++ow) yp[oh * OW + ow] = xr[reflect(ow - pad, W)];
-      }
+      for (int oh = 0; oh < OH; ++oh)
+        pad_row(xp + int64_t(reflect(oh - pad, H)) * W, yp + int64_t(oh) * OW, W, pad);
     }
   });
 }
@@ -38,10 +52,8 @@ void ReflectionPad2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const
     for (int64_t nc = b; nc < e; ++nc) {
       T* xp = dx->data() + nc * H * W;
       const T* yp = dy.data() + nc * OH * OW;
-      for (int oh = 0; oh < OH; ++oh) {
-        T* xr = xp + int64_t(reflect(oh - pad, H)) * W;
-        for (int ow = 0; ow < OW; ++ow) xr[reflect(ow - pad, W)] += yp[oh * OW + ow];
-      }
+      for (int oh = 0; oh < OH; ++oh)
+        pad_row_backward(yp + int64_t(oh) * OW, xp + int64_t(reflect(oh - pad, H)) * W, W, pad);
     }
   });
 }

@@ -28,6 +28,7 @@ EvaluateResult evaluate_checkpoint(const EvaluateOptions& o) {
   ExecContext ctx(&pool);
   ctx.training = false;
   ctx.bf16 = cfg.loop.bf16;
+  ctx.winograd = cfg.loop.winograd;
   BatchLoaderOptions lopt;
   lopt.batch_size = std::min<int64_t>(o.batch_size, std::max<int64_t>(2, data.size()));
   lopt.shuffle = false;

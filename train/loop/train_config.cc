@@ -22,6 +22,7 @@ TrainConfig read(ConfigReader root, const std::string& text, const std::string& 
   l.seed = t.get<uint64_t>("seed", l.seed);
   l.threads = t.get("threads", l.threads);
   l.bf16 = t.get("bf16", l.bf16);
+  l.winograd = t.get("winograd", l.winograd);
   l.max_steps = t.get<int64_t>("max_steps", l.max_steps);
   l.max_minutes = t.get("max_minutes", l.max_minutes);
   l.checkpoint_every_steps = t.get<int64_t>("checkpoint_every_steps", l.checkpoint_every_steps);

@@ -18,6 +18,7 @@ struct LoopConfig {
   uint64_t seed = 1;             // init, data order, augmentation, dropout
   int threads = 0;               // per process; 0 = every core of the machine (divided by ranks)
   bool bf16 = false;             // bf16 matrix inputs (fp32 master weights)
+  bool winograd = true;          // Winograd kernels for the fp32 3x3 stride-1 convs (ExecContext)
   int64_t max_steps = 0;         // stop (with a checkpoint) after this many steps in all; 0 = none
   double max_minutes = 0;        // stop (with a checkpoint) after this much wall time; 0 = none
   int64_t checkpoint_every_steps = 0;  // a checkpoint also every this many steps; 0 = epoch ends

@@ -162,6 +162,7 @@ TrainRunResult run_training(const TrainRunOptions& o) {
   ThreadPool pool(threads);
   ExecContext ctx(&pool);
   ctx.bf16 = loop.bf16;
+  ctx.winograd = loop.winograd;
   ctx.collective = coll;
 
   BatchLoaderOptions lopt;

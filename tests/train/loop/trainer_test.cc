@@ -181,6 +181,16 @@ TEST(TrainerTest, BadConfigsNameTheFileAndKey) {
   EXPECT_FALSE(fs::exists(s.dir + "/run"));
 }
 
+TEST(TrainerTest, KernelSwitchesAreReadFromTheTrainSection) {
+  const RunSetup s = make_setup("trainer_switches", 1);
+  EXPECT_TRUE(read_train_config(s.config).loop.winograd);  // the default
+  EXPECT_FALSE(read_train_config(s.config).loop.bf16);
+  const std::string direct =
+      write_file(s.dir + "/direct.yaml", tiny_train_config(1, "  winograd: false\n  bf16: true\n"));
+  EXPECT_FALSE(read_train_config(direct).loop.winograd);
+  EXPECT_TRUE(read_train_config(direct).loop.bf16);
+}
+
 // The CLI, killed with SIGKILL at an arbitrary moment after its first checkpoint, resumes from the
 // last checkpoint it wrote and ends with the same weights as a run that was never killed; SIGINT
 // stops it after the current step with exit code 130.
