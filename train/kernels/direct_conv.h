@@ -49,9 +49,13 @@ inline void forward_segment(const DirectConvGeometry& g, const float* x, const f
       const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + ow0;
       const float* w = W + ((int64_t(o) * g.channels + c) * k + i) * k;
       for (int j = 0; j < k; ++j) {
+        // The NV loads first, then the FMAs: measured 1.15-1.25x the interleaved order on the
+        // output conv and its adjoint (GCC 12). Several output channels per segment sharing the
+        // loads measured slower (0.9x at 4 and 8).
+        __m512 xv[NV];
+        for (int v = 0; v < NV; ++v) xv[v] = _mm512_maskz_loadu_ps(m[v], xr + j + 16 * v);
         const __m512 wv = _mm512_set1_ps(w[j]);
-        for (int v = 0; v < NV; ++v)
-          acc[v] = _mm512_fmadd_ps(wv, _mm512_maskz_loadu_ps(m[v], xr + j + 16 * v), acc[v]);
+        for (int v = 0; v < NV; ++v) acc[v] = _mm512_fmadd_ps(wv, xv[v], acc[v]);
       }
     }
   for (int v = 0; v < NV; ++v) _mm512_mask_storeu_ps(y + 16 * v, m[v], acc[v]);
