@@ -4,7 +4,7 @@
 // Prints median images/s, peak RSS and the ratio ours / PyTorch.
 //
 //   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
-//               [--no-bf16] [--no-direct] [--no-torch]
+//               [--rounds 1] [--no-bf16] [--no-direct] [--no-torch]
 // Rows: fp32 (default kernels: Winograd for the 3x3 stride-1 convs), fp32d (direct kernels only,
 // the algorithm PyTorch uses), bf16 (bf16 matrix inputs, fp32 accumulation).
 // Each configuration runs in its own child process so its peak RSS is its own.
@@ -150,10 +150,17 @@ double load_average_1min() {
   return getloadavg(l, 1) == 1 ? l[0] : -1;
 }
 
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, kMallocThreshold);
   mallopt(M_TRIM_THRESHOLD, kMallocThreshold);
-  int batch = 32, steps = 5;
+  int batch = 32, steps = 5, rounds = 1;
   std::vector<std::string> variants{"compact", "paper"};
   std::vector<int> thread_counts{1, 2};
   bool bf16 = true, torch = true, direct = true;
@@ -168,6 +175,7 @@ int main(int argc, char** argv) {
     };
     if (a == "--batch") batch = std::stoi(next());
     else if (a == "--steps") steps = std::stoi(next());
+    else if (a == "--rounds") rounds = std::max(1, std::stoi(next()));
     else if (a == "--variants") variants = split(next());
     else if (a == "--threads") {
       thread_counts.clear();
@@ -176,8 +184,8 @@ int main(int argc, char** argv) {
     else if (a == "--no-torch") torch = false;
     else if (a == "--no-direct") direct = false;
     else {
-      std::fprintf(stderr, "unknown option '%s' (expected --batch, --steps, --variants, --threads, "
-                   "--no-bf16, --no-direct, --no-torch)\n", a.c_str());
+      std::fprintf(stderr, "unknown option '%s' (expected --batch, --steps, --rounds, --variants, "
+                   "--threads, --no-bf16, --no-direct, --no-torch)\n", a.c_str());
       return 2;
     }
   }
@@ -185,37 +193,57 @@ int main(int argc, char** argv) {
   std::string script = __FILE__;
   const auto at = script.rfind("bench/train.cc");
   script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/tests/train/torch_reference.py";
-  std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up)\n",
-              batch, steps);
+  std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up), %d round(s)\n",
+              batch, steps, rounds);
   std::printf("PyTorch: 'torch' with the same malloc tuning as ours (the ratio's peer), 'torch-def'\n"
-              "with glibc's default malloc; load = 1-minute load average when the row was printed\n");
-  std::printf("%-8s %-7s %-5s %10s %8s %11s %8s %9s %6s %5s\n", "variant", "threads", "prec",
-              "ours img/s", "ours MB", "torch img/s", "torch MB", "torch-def", "ratio", "load");
+              "with glibc's default malloc; load = 1-minute load average when the row was printed.\n"
+              "With --rounds R every configuration (PyTorch and ours) runs once per round, in turn, and\n"
+              "each row gives medians over the rounds; 'ratio' is the median of the per-round ratios\n"
+              "ours / PyTorch (both measured minutes apart), 'min-max' its range.\n");
+  std::printf("%-8s %-7s %-5s %10s %8s %11s %8s %9s %6s %11s %5s\n", "variant", "threads", "prec",
+              "ours img/s", "ours MB", "torch img/s", "torch MB", "torch-def", "ratio", "min-max", "load");
   for (const std::string& v : variants) {
     const TransteleopVariant variant = v == "paper" ? TransteleopVariant::kPaper : TransteleopVariant::kCompact;
     for (int t : thread_counts) {
-      Result torch_r, torch_default;
-      if (torch) {
-        torch_r = run_torch(script, v, t, batch, steps, true);
-        torch_default = run_torch(script, v, t, batch, steps, false);
-      }
       // fp32: the default kernels (Winograd for the 3x3 stride-1 convs); fp32d: direct kernels
       // only (PyTorch's algorithm); bf16: bf16 matrix inputs (direct kernels).
       std::vector<std::string> precs{"fp32"};
       if (direct) precs.push_back("fp32d");
       if (bf16) precs.push_back("bf16");
-      for (const std::string& prec : precs) {
-        Result r;
-        const std::string out = run_child(
-            [&](int fd) { child_step(variant, t, prec == "bf16", prec == "fp32", batch, steps, fd); }, {},
-            &r.peak_rss_mb, &r.ok);
-        if (r.ok) r.img_per_s = batch / std::stod(out);
-        std::printf("%-8s %-7d %-5s %10.2f %8.0f %11.2f %8.0f %9.2f %6.2f %5.2f\n", v.c_str(), t,
-                    prec.c_str(), r.img_per_s, r.peak_rss_mb, torch_r.img_per_s,
-                    torch_r.peak_rss_mb, torch_default.img_per_s,
-                    torch_r.img_per_s > 0 ? r.img_per_s / torch_r.img_per_s : 0.0, load_average_1min());
-        std::fflush(stdout);
+      std::vector<double> torch_ips, torch_mb, torch_def_ips;
+      std::vector<std::vector<double>> ours_ips(precs.size()), ours_mb(precs.size()), ratios(precs.size());
+      for (int round = 0; round < rounds; ++round) {
+        double torch_now = 0;
+        if (torch) {
+          const Result tr = run_torch(script, v, t, batch, steps, true);
+          const Result td = run_torch(script, v, t, batch, steps, false);
+          torch_now = tr.img_per_s;
+          torch_ips.push_back(tr.img_per_s), torch_mb.push_back(tr.peak_rss_mb);
+          torch_def_ips.push_back(td.img_per_s);
+        }
+        for (size_t k = 0; k < precs.size(); ++k) {
+          const std::string& prec = precs[k];
+          Result r;
+          const std::string out = run_child(
+              [&](int fd) { child_step(variant, t, prec == "bf16", prec == "fp32", batch, steps, fd); }, {},
+              &r.peak_rss_mb, &r.ok);
+          if (r.ok) r.img_per_s = batch / std::stod(out);
+          ours_ips[k].push_back(r.img_per_s), ours_mb[k].push_back(r.peak_rss_mb);
+          if (torch_now > 0) ratios[k].push_back(r.img_per_s / torch_now);
+        }
       }
+      for (size_t k = 0; k < precs.size(); ++k) {
+        const auto [lo, hi] = ratios[k].empty() ? std::pair<double, double>{0, 0}
+                                                : std::pair<double, double>{
+                                                      *std::min_element(ratios[k].begin(), ratios[k].end()),
+                                                      *std::max_element(ratios[k].begin(), ratios[k].end())};
+        char range[32];
+        std::snprintf(range, sizeof range, "%.2f-%.2f", lo, hi);
+        std::printf("%-8s %-7d %-5s %10.2f %8.0f %11.2f %8.0f %9.2f %6.2f %11s %5.2f\n", v.c_str(), t,
+                    precs[k].c_str(), median(ours_ips[k]), median(ours_mb[k]), median(torch_ips),
+                    median(torch_mb), median(torch_def_ips), median(ratios[k]), range, load_average_1min());
+      }
+      std::fflush(stdout);
     }
   }
   return 0;
