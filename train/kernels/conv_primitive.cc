@@ -29,9 +29,9 @@ using dnnl::memory;
 // weights serves all threads.
 constexpr int kCanonicalBatch = 16;
 
-using Key = std::tuple<bool, bool, bool, int, int, int, int, int, int, int, int, int, int>;
+using Key = std::tuple<bool, bool, bool, int, int, int, int, int, int, int, int, int, int, int>;
 Key key_of(const ConvPrimitiveShape& s) {
-  return {s.transposed, s.bf16, s.winograd, s.n, s.in_channels, s.in_h, s.in_w, s.out_channels, s.out_h, s.out_w,
+  return {s.transposed, s.bf16, s.winograd, s.omp_threads, s.n, s.in_channels, s.in_h, s.in_w, s.out_channels, s.out_h, s.out_w,
           s.kernel, s.stride, s.pad};
 }
 
@@ -75,6 +75,24 @@ ThreadState& state() {
   static thread_local ThreadState s;
   return s;
 }
+
+// The calling thread's OpenMP team size for one call: oneDNN primitives must run with the thread
+// count they were created with, so creation and execution both happen inside this scope; back
+// to one thread (the batch-split default) after it.
+class OmpTeam {
+ public:
+  explicit OmpTeam(int threads) : threads_(threads) {
+    if (threads_ > 1) omp_set_num_threads(threads_);
+  }
+  ~OmpTeam() {
+    if (threads_ > 1) omp_set_num_threads(1);
+  }
+  OmpTeam(const OmpTeam&) = delete;
+  OmpTeam& operator=(const OmpTeam&) = delete;
+
+ private:
+  int threads_;
+};
 
 dnnl::primitive_attr user_scratchpad() {
   dnnl::primitive_attr a;
@@ -195,6 +213,7 @@ struct Canonical {
 
 bool canonical_weights(ThreadState& st, ConvPrimitiveShape s, Canonical* out) {
   s.n = kCanonicalBatch;
+  s.omp_threads = 1;  // layouts do not depend on the team
   static thread_local std::map<Key, Canonical> canon;
   auto it = canon.find(key_of(s));
   if (it == canon.end()) {
@@ -276,9 +295,13 @@ bool conv_primitive_wanted(const ConvPrimitiveShape& s) {
   return s.in_channels >= 16 && s.out_channels >= 16;
 }
 
-bool conv_primitive_supported(const ConvPrimitiveShape& s) { return entry(state(), s).ok; }
+bool conv_primitive_supported(const ConvPrimitiveShape& s) {
+  OmpTeam team(s.omp_threads);
+  return entry(state(), s).ok;
+}
 
 bool conv_primitive_is_winograd(const ConvPrimitiveShape& s) {
+  OmpTeam team(s.omp_threads);
   Entry& e = entry(state(), s);
   return e.ok && e.winograd;
 }
@@ -317,6 +340,7 @@ void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const flo
 }
 
 void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const ConvPrimitiveWeights& w, float* y) {
+  OmpTeam team(s.omp_threads);
   ThreadState& st = state();
   Entry& e = entry(st, s);
   TT_CHECK(e.ok, "conv_primitive_forward on an unsupported shape");
@@ -332,6 +356,7 @@ void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const C
 
 void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const float* dy,
                              const ConvPrimitiveWeights& w, float* dW, float* dx) {
+  OmpTeam team(s.omp_threads);
   ThreadState& st = state();
   Entry& e = entry(st, s);
   TT_CHECK(e.ok, "conv_primitive_backward on an unsupported shape");

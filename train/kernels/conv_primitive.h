@@ -29,6 +29,9 @@ struct ConvPrimitiveShape {
   // on the 512-channel 8x8 -> 6x6 residual convs, with rounding differences of about 1e-6 of the
   // output scale. Shapes without a Winograd kernel take the direct ones.
   bool winograd = false;
+  // OpenMP team size of the call: 1 = this thread alone (the layers split the batch over their
+  // pool); > 1 = one whole-batch call that oneDNN spreads over a team of that many threads.
+  int omp_threads = 1;
 };
 
 // A 64-byte aligned grow-only byte buffer (oneDNN's JIT kernels prefer aligned operands).

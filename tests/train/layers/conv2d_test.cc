@@ -4,6 +4,7 @@
 
 #include "tests/train/grad_check.h"
 #include "train/kernels/im2col.h"
+#include "train/layers/conv_primitive_layer.h"
 
 namespace transteleop {
 namespace {
@@ -183,6 +184,43 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
     }
   }
   EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
+}
+
+// A Winograd layer on a batch of at least twice the thread count runs as one whole-batch call on
+// an OpenMP team (conv_primitive_layer.h): still the reference's result, and the same bytes on
+// a second run (the team's weight-gradient reduction is deterministic).
+TEST(Conv2dTest, WinogradWholeBatchCallMatchesReferenceAndRepeats) {
+  ThreadPool pool(2);
+  ExecContext ref(&pool), wino(&pool);
+  ref.fast = false;
+  Rng rng(12);
+  Conv2d L(32, 48, 3, 1, 0, true);
+  L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
+  L.b = tensor_cast<float>(random_tensor(L.b.shape(), &rng));
+  const Tensor x = tensor_cast<float>(random_tensor({6, 32, 8, 8}, &rng));
+  const Tensor dy = tensor_cast<float>(random_tensor(L.output_shape(x.shape()), &rng));
+  ConvPrimitiveShape ps, whole;
+  ps.n = 6, ps.in_channels = 32, ps.in_h = 8, ps.in_w = 8, ps.out_channels = 48, ps.out_h = 6, ps.out_w = 6;
+  ps.kernel = 3, ps.winograd = true;
+  ASSERT_TRUE(whole_batch_call(wino, ps, &whole));
+  EXPECT_EQ(whole.omp_threads, 2);
+  Tensor y[3], dx[3], dW[3], db[3];
+  ExecContext* ctxs[3] = {&ref, &wino, &wino};
+  for (int i = 0; i < 3; ++i) {
+    Conv2d::Cache c;
+    L.dW.zero();
+    L.db.zero();
+    L.forward(*ctxs[i], x, &y[i], &c);
+    L.backward(*ctxs[i], dy, c, &dx[i]);
+    dW[i] = L.dW, db[i] = L.db;
+  }
+  EXPECT_LT(testing::max_rel_diff(y[1], y[0]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(dx[1], dx[0]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(dW[1], dW[0]), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(db[1], db[0]), 1e-5);
+  EXPECT_EQ(testing::max_rel_diff(y[2], y[1]), 0);
+  EXPECT_EQ(testing::max_rel_diff(dx[2], dx[1]), 0);
+  EXPECT_EQ(testing::max_rel_diff(dW[2], dW[1]), 0);
 }
 
 // The direct loops of thin-output unpadded layers (the 32 -> 1 output conv's kind) against the
