@@ -12,6 +12,24 @@ using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
 
+// One forward and backward pass of L in ctx from zeroed gradients.
+struct ConvRun {
+  Tensor y, dx, dW, db;
+  bool primitive = false;  // the layer took the oneDNN primitive path
+};
+ConvRun run_conv(ExecContext& ctx, Conv2d& L, const Tensor& x, const Tensor& dy) {
+  ConvRun r;
+  Conv2d::Cache c;
+  L.dW.zero();
+  if (L.has_bias) L.db.zero();
+  L.forward(ctx, x, &r.y, &c);
+  L.backward(ctx, dy, c, &r.dx);
+  r.dW = L.dW;
+  r.db = L.db;
+  r.primitive = c.W_prim.prepared;
+  return r;
+}
+
 struct ConvCase {
   int cin, cout, k, s, p, h, w;
   bool bias;
@@ -105,30 +123,24 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
     ps.out_channels = cout, ps.out_h = ys[2], ps.out_w = ys[3], ps.kernel = k, ps.stride = s, ps.pad = p;
     const bool usable = conv_primitive_usable(ps, pool.num_threads());
     used += usable;
-    Tensor y[3], dx[3], dW[3], db[3];
     ExecContext* ctxs[3] = {&ref, &fast, &bf16};
+    ConvRun r[3];
     for (int i = 0; i < 3; ++i) {
-      Conv2d::Cache c;
-      L.dW.zero();
-      if (bias) L.db.zero();
-      L.forward(*ctxs[i], x, &y[i], &c);
-      L.backward(*ctxs[i], dy, c, &dx[i]);
+      r[i] = run_conv(*ctxs[i], L, x, dy);
       if (i > 0) {
-        EXPECT_EQ(c.W_prim.prepared, usable) << "the layer takes the primitive path iff usable";
+        EXPECT_EQ(r[i].primitive, usable) << "the layer takes the primitive path iff usable";
       }
-      dW[i] = L.dW;
-      db[i] = L.db;
     }
     for (int i = 1; i < 3; ++i) {
       const double tol = i == 1 ? 1e-5 : 2e-2;
-      EXPECT_LT(testing::max_rel_diff(y[i], y[0]), tol) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(dx[i], dx[0]), tol) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(dW[i], dW[0]), tol) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].y, r[0].y), tol) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].dx, r[0].dx), tol) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].dW, r[0].dW), tol) << "trial " << trial << " ctx " << i;
       if (bias) {
-        EXPECT_LT(testing::max_rel_diff(db[i], db[0]), tol) << "trial " << trial << " ctx " << i;
+        EXPECT_LT(testing::max_rel_diff(r[i].db, r[0].db), tol) << "trial " << trial << " ctx " << i;
       }
     }
-    EXPECT_GT(testing::max_rel_diff(y[2], y[1]), 0) << "bf16 really was used, trial " << trial;
+    EXPECT_GT(testing::max_rel_diff(r[2].y, r[1].y), 0) << "bf16 really was used, trial " << trial;
   }
   EXPECT_GE(used, 8) << "most trials must take the primitive path";
 }
@@ -160,27 +172,19 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
     ps.out_w = ys[3], ps.kernel = 3, ps.stride = 1, ps.pad = p, ps.winograd = true;
     const bool is_wino = conv_primitive_is_winograd(ps);
     used += is_wino;
-    Tensor y[3], dx[3], dW[3], db[3];
     ExecContext* ctxs[3] = {&ref, &wino, &direct};
-    for (int i = 0; i < 3; ++i) {
-      Conv2d::Cache c;
-      L.dW.zero();
-      if (bias) L.db.zero();
-      L.forward(*ctxs[i], x, &y[i], &c);
-      L.backward(*ctxs[i], dy, c, &dx[i]);
-      dW[i] = L.dW;
-      db[i] = L.db;
-    }
+    ConvRun r[3];
+    for (int i = 0; i < 3; ++i) r[i] = run_conv(*ctxs[i], L, x, dy);
     for (int i = 1; i < 3; ++i) {
-      EXPECT_LT(testing::max_rel_diff(y[i], y[0]), 1e-5) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(dx[i], dx[0]), 1e-5) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(dW[i], dW[0]), 1e-5) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].y, r[0].y), 1e-5) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].dx, r[0].dx), 1e-5) << "trial " << trial << " ctx " << i;
+      EXPECT_LT(testing::max_rel_diff(r[i].dW, r[0].dW), 1e-5) << "trial " << trial << " ctx " << i;
       if (bias) {
-        EXPECT_LT(testing::max_rel_diff(db[i], db[0]), 1e-5) << "trial " << trial << " ctx " << i;
+        EXPECT_LT(testing::max_rel_diff(r[i].db, r[0].db), 1e-5) << "trial " << trial << " ctx " << i;
       }
     }
     if (is_wino) {
-      EXPECT_GT(testing::max_rel_diff(y[1], y[2]), 0) << "Winograd really was used, trial " << trial;
+      EXPECT_GT(testing::max_rel_diff(r[1].y, r[2].y), 0) << "Winograd really was used, trial " << trial;
     }
   }
   EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
@@ -204,23 +208,16 @@ TEST(Conv2dTest, WinogradWholeBatchCallMatchesReferenceAndRepeats) {
   ps.kernel = 3, ps.winograd = true;
   ASSERT_TRUE(whole_batch_call(wino, ps, &whole));
   EXPECT_EQ(whole.omp_threads, 2);
-  Tensor y[3], dx[3], dW[3], db[3];
   ExecContext* ctxs[3] = {&ref, &wino, &wino};
-  for (int i = 0; i < 3; ++i) {
-    Conv2d::Cache c;
-    L.dW.zero();
-    L.db.zero();
-    L.forward(*ctxs[i], x, &y[i], &c);
-    L.backward(*ctxs[i], dy, c, &dx[i]);
-    dW[i] = L.dW, db[i] = L.db;
-  }
-  EXPECT_LT(testing::max_rel_diff(y[1], y[0]), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(dx[1], dx[0]), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(dW[1], dW[0]), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(db[1], db[0]), 1e-5);
-  EXPECT_EQ(testing::max_rel_diff(y[2], y[1]), 0);
-  EXPECT_EQ(testing::max_rel_diff(dx[2], dx[1]), 0);
-  EXPECT_EQ(testing::max_rel_diff(dW[2], dW[1]), 0);
+  ConvRun r[3];
+  for (int i = 0; i < 3; ++i) r[i] = run_conv(*ctxs[i], L, x, dy);
+  EXPECT_LT(testing::max_rel_diff(r[1].y, r[0].y), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(r[1].dx, r[0].dx), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(r[1].dW, r[0].dW), 1e-5);
+  EXPECT_LT(testing::max_rel_diff(r[1].db, r[0].db), 1e-5);
+  EXPECT_EQ(testing::max_rel_diff(r[2].y, r[1].y), 0);
+  EXPECT_EQ(testing::max_rel_diff(r[2].dx, r[1].dx), 0);
+  EXPECT_EQ(testing::max_rel_diff(r[2].dW, r[1].dW), 0);
 }
 
 // The direct loops of thin-output unpadded layers (the 32 -> 1 output conv's kind) against the
