@@ -1,5 +1,7 @@
 #include "train/layers/conv2d.h"
 
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "tests/train/grad_check.h"
@@ -28,6 +30,16 @@ ConvRun run_conv(ExecContext& ctx, Conv2d& L, const Tensor& x, const Tensor& dy)
   r.db = L.db;
   r.primitive = c.W_prim.prepared;
   return r;
+}
+
+// Run a within tol (max_rel_diff) of run ref in y, dx, dW and, with a bias, db.
+void expect_close(const ConvRun& a, const ConvRun& ref, double tol, bool bias, const std::string& what) {
+  EXPECT_LT(testing::max_rel_diff(a.y, ref.y), tol) << what;
+  EXPECT_LT(testing::max_rel_diff(a.dx, ref.dx), tol) << what;
+  EXPECT_LT(testing::max_rel_diff(a.dW, ref.dW), tol) << what;
+  if (bias) {
+    EXPECT_LT(testing::max_rel_diff(a.db, ref.db), tol) << what;
+  }
 }
 
 struct ConvCase {
@@ -132,13 +144,8 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
       }
     }
     for (int i = 1; i < 3; ++i) {
-      const double tol = i == 1 ? 1e-5 : 2e-2;
-      EXPECT_LT(testing::max_rel_diff(r[i].y, r[0].y), tol) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(r[i].dx, r[0].dx), tol) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(r[i].dW, r[0].dW), tol) << "trial " << trial << " ctx " << i;
-      if (bias) {
-        EXPECT_LT(testing::max_rel_diff(r[i].db, r[0].db), tol) << "trial " << trial << " ctx " << i;
-      }
+      expect_close(r[i], r[0], i == 1 ? 1e-5 : 2e-2, bias,
+                   "trial " + std::to_string(trial) + " ctx " + std::to_string(i));
     }
     EXPECT_GT(testing::max_rel_diff(r[2].y, r[1].y), 0) << "bf16 really was used, trial " << trial;
   }
@@ -176,12 +183,7 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
     ConvRun r[3];
     for (int i = 0; i < 3; ++i) r[i] = run_conv(*ctxs[i], L, x, dy);
     for (int i = 1; i < 3; ++i) {
-      EXPECT_LT(testing::max_rel_diff(r[i].y, r[0].y), 1e-5) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(r[i].dx, r[0].dx), 1e-5) << "trial " << trial << " ctx " << i;
-      EXPECT_LT(testing::max_rel_diff(r[i].dW, r[0].dW), 1e-5) << "trial " << trial << " ctx " << i;
-      if (bias) {
-        EXPECT_LT(testing::max_rel_diff(r[i].db, r[0].db), 1e-5) << "trial " << trial << " ctx " << i;
-      }
+      expect_close(r[i], r[0], 1e-5, bias, "trial " + std::to_string(trial) + " ctx " + std::to_string(i));
     }
     if (is_wino) {
       EXPECT_GT(testing::max_rel_diff(r[1].y, r[2].y), 0) << "Winograd really was used, trial " << trial;
@@ -211,10 +213,7 @@ TEST(Conv2dTest, WinogradWholeBatchCallMatchesReferenceAndRepeats) {
   ExecContext* ctxs[3] = {&ref, &wino, &wino};
   ConvRun r[3];
   for (int i = 0; i < 3; ++i) r[i] = run_conv(*ctxs[i], L, x, dy);
-  EXPECT_LT(testing::max_rel_diff(r[1].y, r[0].y), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(r[1].dx, r[0].dx), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(r[1].dW, r[0].dW), 1e-5);
-  EXPECT_LT(testing::max_rel_diff(r[1].db, r[0].db), 1e-5);
+  expect_close(r[1], r[0], 1e-5, true, "whole-batch call");
   EXPECT_EQ(testing::max_rel_diff(r[2].y, r[1].y), 0);
   EXPECT_EQ(testing::max_rel_diff(r[2].dx, r[1].dx), 0);
   EXPECT_EQ(testing::max_rel_diff(r[2].dW, r[1].dW), 0);
