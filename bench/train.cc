@@ -22,6 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "train/kernels/conv_primitive.h"
+#include "train/kernels/gemm.h"
 #include "train/losses/transteleop_loss.h"
 #include "train/model/transteleop_net.h"
 #include "train/optim/adam.h"
@@ -145,6 +147,23 @@ Result run_torch(const std::string& script, const std::string& variant, int thre
   return r;
 }
 
+// /proc/cpuinfo's first model name.
+std::string cpu_model() {
+  FILE* f = std::fopen("/proc/cpuinfo", "r");
+  if (!f) return "unknown";
+  char line[512];
+  std::string model = "unknown";
+  while (std::fgets(line, sizeof line, f)) {
+    if (std::strncmp(line, "model name", 10) == 0) {
+      const char* colon = std::strchr(line, ':');
+      if (colon) model = std::string(colon + 2, std::strcspn(colon + 2, "\n"));
+      break;
+    }
+  }
+  std::fclose(f);
+  return model;
+}
+
 double load_average_1min() {
   double l[1] = {0};
   return getloadavg(l, 1) == 1 ? l[0] : -1;
@@ -195,6 +214,9 @@ int main(int argc, char** argv) {
   script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/tests/train/torch_reference.py";
   std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up), %d round(s)\n",
               batch, steps, rounds);
+  std::printf("CPU: %s; oneDNN ISA %s; bf16 kernels %s; Winograd kernels %s\n", cpu_model().c_str(),
+              onednn_cpu_isa(), bf16_kernels_native() ? "native" : "none (bf16 emulated: slower than fp32)",
+              conv_winograd_available() ? "yes" : "none (fp32 = fp32d)");
   std::printf("PyTorch: 'torch' with the same malloc tuning as ours (the ratio's peer), 'torch-def'\n"
               "with glibc's default malloc; load = 1-minute load average when the row was printed.\n"
               "With --rounds R every configuration (PyTorch and ours) runs once per round, in turn, and\n"

@@ -306,6 +306,33 @@ bool conv_primitive_is_winograd(const ConvPrimitiveShape& s) {
   return e.ok && e.winograd;
 }
 
+bool conv_winograd_available() {
+  // The residual blocks' geometry (the shape Winograd is asked for in practice).
+  static const bool available = [] {
+    ConvPrimitiveShape s;
+    s.n = kCanonicalBatch, s.in_channels = s.out_channels = 64, s.in_h = s.in_w = 8, s.out_h = s.out_w = 6;
+    s.kernel = 3, s.winograd = true;
+    return conv_primitive_is_winograd(s);
+  }();
+  return available;
+}
+
+const char* onednn_cpu_isa() {
+  switch (dnnl::get_effective_cpu_isa()) {
+    case dnnl::cpu_isa::sse41: return "sse41";
+    case dnnl::cpu_isa::avx: return "avx";
+    case dnnl::cpu_isa::avx2: return "avx2";
+    case dnnl::cpu_isa::avx2_vnni: return "avx2_vnni";
+    case dnnl::cpu_isa::avx512_mic: return "avx512_mic";
+    case dnnl::cpu_isa::avx512_mic_4ops: return "avx512_mic_4ops";
+    case dnnl::cpu_isa::avx512_core: return "avx512_core";
+    case dnnl::cpu_isa::avx512_core_vnni: return "avx512_core_vnni";
+    case dnnl::cpu_isa::avx512_core_bf16: return "avx512_core_bf16";
+    case dnnl::cpu_isa::avx512_core_amx: return "avx512_core_amx";
+    default: return "other";
+  }
+}
+
 bool conv_primitive_usable(ConvPrimitiveShape s, int threads) {
   if (!conv_primitive_wanted(s)) return false;
   const int64_t n = s.n, parts = n <= 1 ? 1 : threads;

@@ -67,6 +67,11 @@ bool conv_primitive_usable(ConvPrimitiveShape s, int threads);
 
 // Whether shape s runs on the Winograd kernels (asked for, and oneDNN has them for it).
 bool conv_primitive_is_winograd(const ConvPrimitiveShape& s);
+// Whether oneDNN has Winograd kernels on this CPU at all (oneDNN 2.6: AVX-512 only; on AVX2 CPUs
+// every conv takes the direct kernels, and asking for Winograd changes nothing).
+bool conv_winograd_available();
+// The instruction set oneDNN's JIT kernels use on this CPU, e.g. "avx512_core_bf16", "avx2".
+const char* onednn_cpu_isa();
 
 // Reorders the plain weights W into *w for the primitives of every chunk of the batch s.n split
 // over `threads` (the weight layouts are fixed per layer geometry). Requires conv_primitive_usable.

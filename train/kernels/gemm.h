@@ -30,13 +30,17 @@ struct Bf16Operands {
   const uint16_t* b = nullptr;
 };
 
+// Whether oneDNN has bf16 matrix kernels on this CPU (AVX-512 and up); false = gemm_bf16 emulates.
+bool bf16_kernels_native();
+
 // Rounds n floats to bf16 (round to nearest even).
 void convert_to_bf16(const float* x, int64_t n, uint16_t* out);
 
 // bf16 inputs, fp32 accumulation and output: operands without a bf16 copy are rounded to bf16
 // (round to nearest even, layout kept) into per-thread grow-only buffers; the product is oneDNN's
 // bf16 matmul with the transposes expressed as strides (primitives cached per thread and shape).
-// alpha must be 1, beta 0 or 1.
+// alpha must be 1, beta 0 or 1. On CPUs without oneDNN bf16 kernels (below AVX-512) the product is
+// emulated: the rounded operands are widened to fp32 and multiplied by gemm_fast.
 void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c, Bf16Operands pre = {});
 
 // Dispatch on the precision/path flags (double always takes the reference; pre is used by the

@@ -15,6 +15,7 @@
 #include "render/error.h"
 #include "train/data/batch_loader.h"
 #include "train/data/pair_dataset.h"
+#include "train/kernels/gemm.h"
 #include "train/loop/checkpoint.h"
 #include "train/loop/loss_curve.h"
 #include "train/loop/train_config.h"
@@ -164,6 +165,10 @@ TrainRunResult run_training(const TrainRunOptions& o) {
   ctx.bf16 = loop.bf16;
   ctx.winograd = loop.winograd;
   ctx.collective = coll;
+  if (loop.bf16 && !bf16_kernels_native())
+    say(str("note: train.bf16 is on, but this CPU has no bf16 matrix kernels in oneDNN (they need "
+            "AVX-512); bf16 is emulated (bf16-rounded operands, fp32 products): the same numerics, "
+            "slower than fp32"));
 
   BatchLoaderOptions lopt;
   lopt.batch_size = loop.batch_size;

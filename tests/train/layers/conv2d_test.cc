@@ -1,10 +1,12 @@
 #include "train/layers/conv2d.h"
 
+#include <cstdio>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "tests/train/grad_check.h"
+#include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
 #include "train/layers/conv_primitive_layer.h"
 
@@ -135,12 +137,17 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
     ps.out_channels = cout, ps.out_h = ys[2], ps.out_w = ys[3], ps.kernel = k, ps.stride = s, ps.pad = p;
     const bool usable = conv_primitive_usable(ps, pool.num_threads());
     used += usable;
+    // (CPUs below AVX-512 have no bf16 primitives: the bf16 context then takes im2col + GEMM.)
+    ConvPrimitiveShape ps16 = ps;
+    ps16.bf16 = true;
+    const bool usable16 = conv_primitive_usable(ps16, pool.num_threads());
+    EXPECT_EQ(usable16, usable && bf16_kernels_native()) << "trial " << trial;
     ExecContext* ctxs[3] = {&ref, &fast, &bf16};
     ConvRun r[3];
     for (int i = 0; i < 3; ++i) {
       r[i] = run_conv(*ctxs[i], L, x, dy);
       if (i > 0) {
-        EXPECT_EQ(r[i].primitive, usable) << "the layer takes the primitive path iff usable";
+        EXPECT_EQ(r[i].primitive, i == 1 ? usable : usable16) << "the layer takes the primitive path iff usable";
       }
     }
     for (int i = 1; i < 3; ++i) {
@@ -189,13 +196,23 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
       EXPECT_GT(testing::max_rel_diff(r[1].y, r[2].y), 0) << "Winograd really was used, trial " << trial;
     }
   }
-  EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
+  if (conv_winograd_available()) {
+    EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
+  } else {
+    // Asking for Winograd where oneDNN has none (below AVX-512) must give the direct result.
+    EXPECT_EQ(used, 0);
+    std::printf("note: no Winograd kernels on this CPU (oneDNN ISA %s): checked the fallback only\n",
+                onednn_cpu_isa());
+  }
 }
 
 // A Winograd layer on a batch of at least twice the thread count runs as one whole-batch call on
 // an OpenMP team (conv_primitive_layer.h): still the reference's result, and the same bytes on
 // a second run (the team's weight-gradient reduction is deterministic).
 TEST(Conv2dTest, WinogradWholeBatchCallMatchesReferenceAndRepeats) {
+  if (!conv_winograd_available())
+    GTEST_SKIP() << "oneDNN has no Winograd kernels on this CPU (ISA " << onednn_cpu_isa()
+                 << "; oneDNN 2.6 has them for AVX-512 only)";
   ThreadPool pool(2);
   ExecContext ref(&pool), wino(&pool);
   ref.fast = false;

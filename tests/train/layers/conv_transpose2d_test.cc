@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/train/grad_check.h"
+#include "train/kernels/gemm.h"
 
 namespace transteleop {
 namespace {
@@ -117,6 +118,11 @@ TEST(ConvTranspose2dTest, PrimitivePathMatchesReference) {
     ps.out_channels = cout, ps.out_h = ys[2], ps.out_w = ys[3], ps.kernel = k, ps.stride = s, ps.pad = p;
     const bool usable = conv_primitive_usable(ps, pool.num_threads());
     used += usable;
+    // (CPUs below AVX-512 have no bf16 primitives: the bf16 context then takes im2col + GEMM.)
+    ConvPrimitiveShape ps16 = ps;
+    ps16.bf16 = true;
+    const bool usable16 = conv_primitive_usable(ps16, pool.num_threads());
+    EXPECT_EQ(usable16, usable && bf16_kernels_native()) << "trial " << trial;
     Tensor y[3], dx[3], dW[3], db[3];
     ExecContext* ctxs[3] = {&ref, &fast, &bf16};
     for (int i = 0; i < 3; ++i) {
@@ -126,7 +132,7 @@ TEST(ConvTranspose2dTest, PrimitivePathMatchesReference) {
       L.forward(*ctxs[i], x, &y[i], &c);
       L.backward(*ctxs[i], dy, c, &dx[i]);
       if (i > 0) {
-        EXPECT_EQ(c.W_prim.prepared, usable) << "the layer takes the primitive path iff usable";
+        EXPECT_EQ(c.W_prim.prepared, i == 1 ? usable : usable16) << "the layer takes the primitive path iff usable";
       }
       dW[i] = L.dW;
       db[i] = L.db;

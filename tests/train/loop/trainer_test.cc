@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <thread>
 
 #include "tests/train/loop/loop_test_util.h"
@@ -276,7 +277,13 @@ TEST(TrainerCliTest, CtrlCStopsAfterTheStepWithACheckpoint) {
 namespace transteleop {
 namespace {
 
-// mpirun -np 2 against one process, the same global batch: equal up to float summation order.
+// mpirun -np 2 against one process, the same global batch, one step at a time from the same
+// state: equal up to float summation order. Two steps: the first from the seeded initialisation
+// (each rank initialises itself), the second resumed from the single process's checkpoint (the
+// ranks load it, and SGD's momentum state with it). A multi-step free run is not compared: the
+// STN's bilinear sampling across the depth edges amplifies last-bit differences step by step
+// (measured: 1e-8 parameter differences after step 1 -> 3e-3 of the update by step 2, while
+// from the same state the step agrees to 2e-5), so it would test the dynamics, not the ranks.
 // SGD with a small step keeps the comparison about the gradients (Adam's first step divides
 // each gradient by its own magnitude, which turns rounding noise of near-zero gradients into
 // full-size steps).
@@ -286,56 +293,91 @@ TEST(TrainerMpiTest, TwoRanksMatchOneProcess) {
   const RunSetup s = make_setup("trainer_mpi", 3, "  checkpoint_every_steps: 1\n");
   const std::string config = write_file(
       s.dir + "/sgd.yaml", tiny_train_config(3) + "optimizer: {type: sgd, lr: 0.001, momentum: 0.9}\n");
-  const std::string common = std::string(" train --config ") + config + " --data " + s.data + " --max-steps 3 --threads 1";
-  ASSERT_EQ(std::system((std::string(TT_CLI_BINARY) + common + " --out " + s.dir + "/one 2>/dev/null").c_str()), 0);
+  auto common = [&](int steps, const std::string& out, bool resume) {
+    return std::string(" train --config ") + config + " --data " + s.data + " --threads 1 --max-steps " +
+           std::to_string(steps) + (resume ? " --resume" : "") + " --out " + s.dir + "/" + out;
+  };
+  auto one_process = [&](int steps, const std::string& out, bool resume) {
+    ASSERT_EQ(std::system((std::string(TT_CLI_BINARY) + common(steps, out, resume) + " > /dev/null 2>&1").c_str()), 0)
+        << out;
+  };
   // Under ASan, LeakSanitizer would report OpenMPI's process-lifetime allocations, whose stacks
   // it cannot unwind (so no suppression matches them): leak checking is off for the ranks, the
   // other ASan/UBSan checks stay on.
-  const std::string mpi = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 "
-                          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 " +
-                          std::string(TT_CLI_BINARY) + common + " --out " + s.dir + "/two > " + s.dir +
-                          "/mpi.log 2>&1";
-  ASSERT_EQ(std::system(mpi.c_str()), 0) << read_bytes(s.dir + "/mpi.log");
+  auto two_ranks = [&](int steps, const std::string& out, bool resume) {
+    const std::string log = s.dir + "/" + out + ".log";
+    const std::string mpi = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 "
+                            "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 " +
+                            std::string(TT_CLI_BINARY) + common(steps, out, resume) + " > " + log + " 2>&1";
+    ASSERT_EQ(std::system(mpi.c_str()), 0) << read_bytes(log);
+  };
   const TrainConfig cfg = read_train_config(config);
-  auto one = make_model(cfg.model), two = make_model(cfg.model);
-  const CheckpointMeta m1 = load_checkpoint(s.dir + "/one/last.ckpt", *one);
-  const CheckpointMeta m2 = load_checkpoint(s.dir + "/two/last.ckpt", *two);
-  EXPECT_EQ(m1.global_step, 3);
-  EXPECT_EQ(m2.global_step, 3);
-  EXPECT_EQ(m1.rng_state, m2.rng_state);
-  // Per tensor: how far the two runs' updates (value - initial value) differ, relative to the
-  // update's size. Threads 1 vs 2 in one process differ by about as much (summation order).
+  // Per tensor: how far the two runs' updates (value - value before the step) differ, relative
+  // to the update's size. Threads 1 vs 2 in one process differ by about as much (summation order).
+  // (A bias right before a BatchNorm has a zero gradient in exact arithmetic: its update is
+  // rounding noise, so updates are measured against at least 1% of the largest update.)
+  auto compare = [&](Model& before, const std::string& one_dir, const std::string& two_dir, int64_t step) {
+    SCOPED_TRACE("step " + std::to_string(step));
+    auto one = make_model(cfg.model), two = make_model(cfg.model);
+    const CheckpointMeta m1 = load_checkpoint(s.dir + "/" + one_dir + "/last.ckpt", *one);
+    const CheckpointMeta m2 = load_checkpoint(s.dir + "/" + two_dir + "/last.ckpt", *two);
+    EXPECT_EQ(m1.global_step, step);
+    EXPECT_EQ(m2.global_step, step);
+    EXPECT_EQ(m1.rng_state, m2.rng_state);
+    auto p0 = before.params(), p1 = one->params(), p2 = two->params();
+    ASSERT_EQ(p1.size(), p2.size());
+    std::vector<double> diffs(p1.size()), updates(p1.size());
+    double largest_update = 0;
+    for (size_t k = 0; k < p1.size(); ++k) {
+      for (int64_t i = 0; i < p1[k].value->size(); ++i) {
+        diffs[k] = std::max(diffs[k], double(std::abs((*p1[k].value)[i] - (*p2[k].value)[i])));
+        updates[k] = std::max(updates[k], double(std::abs((*p1[k].value)[i] - (*p0[k].value)[i])));
+      }
+      largest_update = std::max(largest_update, updates[k]);
+    }
+    double worst = 0;
+    std::string worst_name;
+    for (size_t k = 0; k < p1.size(); ++k) {
+      const double r = diffs[k] / std::max(updates[k], 1e-2 * largest_update);
+      if (r > worst) worst = r, worst_name = p1[k].name;
+    }
+    EXPECT_GT(largest_update, 1e-4) << "the weights barely moved: the comparison proves nothing";
+    EXPECT_LT(worst, 1e-3) << "worst tensor " << worst_name;
+    // BatchNorm running statistics (synchronised over the ranks) agree as well.
+    auto b1 = one->buffers(), b2 = two->buffers();
+    for (size_t k = 0; k < b1.size(); ++k)
+      for (int64_t i = 0; i < b1[k].value->size(); ++i)
+        ASSERT_NEAR((*b1[k].value)[i], (*b2[k].value)[i], 1e-5 * (1 + std::abs((*b1[k].value)[i]))) << b1[k].name;
+    // The logged losses (averaged over the ranks) agree too: the step's row, to 6 digits.
+    auto last_row = [&](const std::string& dir) {
+      const std::string text = read_bytes(s.dir + "/" + dir + "/steps.csv");
+      const size_t end = text.find_last_not_of('\n'), begin = text.rfind('\n', end);
+      return text.substr(begin + 1, end - begin);
+    };
+    const std::string r1 = last_row(one_dir), r2 = last_row(two_dir);
+    ASSERT_EQ(r1.substr(0, r1.find(',')), std::to_string(step)) << r1;
+    std::vector<double> v1, v2;
+    for (auto [row, v] : {std::pair{&r1, &v1}, std::pair{&r2, &v2}}) {
+      std::stringstream ss(*row);
+      for (std::string cell; std::getline(ss, cell, ',');) v->push_back(std::stod(cell));
+    }
+    ASSERT_EQ(v1.size(), v2.size());
+    for (size_t c = 0; c < v1.size(); ++c) EXPECT_NEAR(v1[c], v2[c], 1e-6 * (1 + std::abs(v1[c]))) << "column " << c;
+  };
+  // Step 1 from the initialisation.
+  one_process(1, "one", false);
+  two_ranks(1, "two", false);
   auto init = make_model(cfg.model);
   Rng rng(cfg.loop.seed);
   init->init(&rng);
-  auto p0 = init->params(), p1 = one->params(), p2 = two->params();
-  ASSERT_EQ(p1.size(), p2.size());
-  // (A bias right before a BatchNorm has a zero gradient in exact arithmetic: its update is
-  // rounding noise, so updates are measured against at least 1% of the largest update.)
-  std::vector<double> diffs(p1.size()), updates(p1.size());
-  double largest_update = 0;
-  for (size_t k = 0; k < p1.size(); ++k) {
-    for (int64_t i = 0; i < p1[k].value->size(); ++i) {
-      diffs[k] = std::max(diffs[k], double(std::abs((*p1[k].value)[i] - (*p2[k].value)[i])));
-      updates[k] = std::max(updates[k], double(std::abs((*p1[k].value)[i] - (*p0[k].value)[i])));
-    }
-    largest_update = std::max(largest_update, updates[k]);
-  }
-  double worst = 0;
-  std::string worst_name;
-  for (size_t k = 0; k < p1.size(); ++k) {
-    const double r = diffs[k] / std::max(updates[k], 1e-2 * largest_update);
-    if (r > worst) worst = r, worst_name = p1[k].name;
-  }
-  EXPECT_GT(largest_update, 1e-4) << "the weights barely moved: the comparison proves nothing";
-  EXPECT_LT(worst, 1e-2) << "worst tensor " << worst_name;
-  // BatchNorm running statistics (synchronised over the ranks) agree as well.
-  auto b1 = one->buffers(), b2 = two->buffers();
-  for (size_t k = 0; k < b1.size(); ++k)
-    for (int64_t i = 0; i < b1[k].value->size(); ++i)
-      ASSERT_NEAR((*b1[k].value)[i], (*b2[k].value)[i], 1e-4 * (1 + std::abs((*b1[k].value)[i]))) << b1[k].name;
-  // The logged losses (averaged over the ranks) agree too.
-  EXPECT_EQ(read_bytes(s.dir + "/one/steps.csv").substr(0, 40), read_bytes(s.dir + "/two/steps.csv").substr(0, 40));
+  compare(*init, "one", "two", 1);
+  // Step 2 from the single process's step-1 checkpoint, for both.
+  fs::copy(s.dir + "/one", s.dir + "/two_resumed", fs::copy_options::recursive);
+  auto after1 = make_model(cfg.model);
+  load_checkpoint(s.dir + "/one/last.ckpt", *after1);
+  one_process(2, "one", true);
+  two_ranks(2, "two_resumed", true);
+  compare(*after1, "one", "two_resumed", 2);
 }
 
 }  // namespace
