@@ -136,12 +136,17 @@ const std::vector<std::string> kTunedMallocEnv{
 Result run_torch(const std::string& script, const std::string& variant, int threads, int batch,
                  int steps, bool tuned_malloc) {
   Result r;
+  // torch.set_num_threads sets the OpenMP team only; Debian's torch multiplies its linear layers
+  // with OpenBLAS (pthread build), which otherwise takes every core: measured here, "1 thread"
+  // torch.mm ran at 96-121 GFLOP/s with OpenBLAS on 2 cores, 60-67 with OPENBLAS_NUM_THREADS=1.
+  std::vector<std::string> env = tuned_malloc ? kTunedMallocEnv : std::vector<std::string>{};
+  env.push_back("OPENBLAS_NUM_THREADS=" + std::to_string(threads));
+  env.push_back("OMP_NUM_THREADS=" + std::to_string(threads));
   const std::string out = run_child([](int) {},
                                     {"/usr/bin/python3", script, "bench", "--variant", variant,
                                      "--threads", std::to_string(threads), "--batch",
                                      std::to_string(batch), "--steps", std::to_string(steps)},
-                                    &r.peak_rss_mb, &r.ok,
-                                    tuned_malloc ? kTunedMallocEnv : std::vector<std::string>{});
+                                    &r.peak_rss_mb, &r.ok, env);
   const auto pos = out.find("img_per_s ");
   if (r.ok && pos != std::string::npos) r.img_per_s = std::stod(out.substr(pos + 10));
   return r;
