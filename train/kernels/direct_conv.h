@@ -1,7 +1,8 @@
 // Direct stride-1, unpadded convolution for thin layers (fewer than 16 channels on a side: the
 // decoder's 32 -> 1 channel 7x7 output conv, the encoder's 1 -> 32 first conv, the STN's), where
 // im2col + GEMM degenerates into a matrix-vector product streaming a k*k times larger lowering
-// through memory. One image at a time, AVX-512, accumulators held in registers:
+// through memory. One image at a time, AVX-512 (16 lanes) or AVX2 + FMA (8 lanes), accumulators
+// held in registers:
 //   forward         y[o][oh][ow]   = sum_{c,i,j} W[o][c][i][j] x[c][oh + i][ow + j]
 //   backward data   dx = the forward of dy zero-padded by k - 1 on every side, with the kernel
 //                   flipped and in/out channels swapped: Wt[c][o][i][j] = W[o][c][k-1-i][k-1-j]
@@ -10,7 +11,7 @@
 // Summation orders are fixed, so results do not depend on threads or timing.
 #pragma once
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #define TT_HAVE_DIRECT_CONV 1
 #include <immintrin.h>
 
@@ -18,6 +19,37 @@
 #include <cstdint>
 
 namespace transteleop {
+
+namespace direct_conv_detail {
+// The vector operations the kernels use, on the widest ISA the build targets. kSegmentVectors:
+// vectors per output-row segment (accumulators + loads + the weight broadcast fit the 32 zmm /
+// 16 ymm registers).
+#if defined(__AVX512F__)
+constexpr int kLanes = 16, kSegmentVectors = 4;
+using Vec = __m512;
+using Mask = __mmask16;
+inline Mask tail_mask(int n) { return n >= 16 ? Mask(0xffff) : Mask((1u << n) - 1); }
+inline Vec load(Mask m, const float* p) { return _mm512_maskz_loadu_ps(m, p); }
+inline void store(Mask m, float* p, Vec v) { _mm512_mask_storeu_ps(p, m, v); }
+inline Vec zero() { return _mm512_setzero_ps(); }
+inline Vec broadcast(float f) { return _mm512_set1_ps(f); }
+inline Vec fmadd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+#else
+constexpr int kLanes = 8, kSegmentVectors = 6;
+using Vec = __m256;
+using Mask = __m256i;
+// Lanes below n active (masked-out lanes are neither read nor written, so no fault past an end).
+inline Mask tail_mask(int n) {
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
+inline Vec load(Mask m, const float* p) { return _mm256_maskload_ps(p, m); }
+inline void store(Mask m, float* p, Vec v) { _mm256_maskstore_ps(p, m, v); }
+inline Vec zero() { return _mm256_setzero_ps(); }
+inline Vec broadcast(float f) { return _mm256_set1_ps(f); }
+inline Vec fmadd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+#endif
+constexpr int kSegmentColumns = kLanes * kSegmentVectors;
+}  // namespace direct_conv_detail
 
 struct DirectConvGeometry {
   int channels, height, width;  // input image (C, H, W)
@@ -27,10 +59,6 @@ struct DirectConvGeometry {
 };
 
 namespace direct_conv_detail {
-inline __mmask16 tail_mask(int n) { return n >= 16 ? __mmask16(0xffff) : __mmask16((1u << n) - 1); }
-}  // namespace direct_conv_detail
-
-namespace direct_conv_detail {
 // One output row segment of NV vectors at (o, oh, ow0); NV is a template parameter so the
 // accumulators live in registers.
 template <int NV>
@@ -38,11 +66,11 @@ inline void forward_segment(const DirectConvGeometry& g, const float* x, const f
                             int oh, int ow0, int OW) {
   const int k = g.kernel;
   const int64_t in_plane = int64_t(g.height) * g.width;
-  __mmask16 m[NV];
-  __m512 acc[NV];
+  Mask m[NV];
+  Vec acc[NV];
   for (int v = 0; v < NV; ++v) {
-    m[v] = tail_mask(OW - ow0 - 16 * v);
-    acc[v] = _mm512_setzero_ps();
+    m[v] = tail_mask(OW - ow0 - kLanes * v);
+    acc[v] = zero();
   }
   for (int c = 0; c < g.channels; ++c)
     for (int i = 0; i < k; ++i) {
@@ -52,32 +80,35 @@ inline void forward_segment(const DirectConvGeometry& g, const float* x, const f
         // The NV loads first, then the FMAs: measured 1.15-1.25x the interleaved order on the
         // output conv and its adjoint (GCC 12). Several output channels per segment sharing the
         // loads measured slower (0.9x at 4 and 8).
-        __m512 xv[NV];
-        for (int v = 0; v < NV; ++v) xv[v] = _mm512_maskz_loadu_ps(m[v], xr + j + 16 * v);
-        const __m512 wv = _mm512_set1_ps(w[j]);
-        for (int v = 0; v < NV; ++v) acc[v] = _mm512_fmadd_ps(wv, xv[v], acc[v]);
+        Vec xv[NV];
+        for (int v = 0; v < NV; ++v) xv[v] = load(m[v], xr + j + kLanes * v);
+        const Vec wv = broadcast(w[j]);
+        for (int v = 0; v < NV; ++v) acc[v] = fmadd(wv, xv[v], acc[v]);
       }
     }
-  for (int v = 0; v < NV; ++v) _mm512_mask_storeu_ps(y + 16 * v, m[v], acc[v]);
+  for (int v = 0; v < NV; ++v) store(m[v], y + kLanes * v, acc[v]);
+}
+
+// forward_segment<nv> for a run-time nv in [1, NV].
+template <int NV>
+inline void forward_segment_of(int nv, const DirectConvGeometry& g, const float* x, const float* W, float* y,
+                               int o, int oh, int ow0, int OW) {
+  if (nv >= NV) return forward_segment<NV>(g, x, W, y, o, oh, ow0, OW);
+  if constexpr (NV > 1) forward_segment_of<NV - 1>(nv, g, x, W, y, o, oh, ow0, OW);
 }
 }  // namespace direct_conv_detail
 
-// y = conv(x) for one image (overwritten; no bias). Output rows in segments of up to 4 vectors
-// (64 columns), the last vector masked.
+// y = conv(x) for one image (overwritten; no bias). Output rows in segments of up to
+// kSegmentVectors vectors (64 columns on AVX-512, 48 on AVX2), the last vector masked.
 inline void direct_conv_forward(const DirectConvGeometry& g, const float* x, const float* W, float* y) {
   using namespace direct_conv_detail;
   const int OH = g.out_height(), OW = g.out_width();
   const int64_t out_plane = int64_t(OH) * OW;
   for (int o = 0; o < g.out_channels; ++o)
     for (int oh = 0; oh < OH; ++oh)
-      for (int ow0 = 0; ow0 < OW; ow0 += 64) {
+      for (int ow0 = 0; ow0 < OW; ow0 += kSegmentColumns) {
         float* yr = y + o * out_plane + int64_t(oh) * OW + ow0;
-        switch (std::min(4, (OW - ow0 + 15) / 16)) {
-          case 1: forward_segment<1>(g, x, W, yr, o, oh, ow0, OW); break;
-          case 2: forward_segment<2>(g, x, W, yr, o, oh, ow0, OW); break;
-          case 3: forward_segment<3>(g, x, W, yr, o, oh, ow0, OW); break;
-          default: forward_segment<4>(g, x, W, yr, o, oh, ow0, OW); break;
-        }
+        forward_segment_of<kSegmentVectors>((OW - ow0 + kLanes - 1) / kLanes, g, x, W, yr, o, oh, ow0, OW);
       }
 }
 
@@ -110,9 +141,9 @@ inline void direct_conv_pad(const DirectConvGeometry& g, const float* dy, float*
 }
 
 // dW += the weight gradient of one image: for each (o, c, i) the k dot products of the dy rows
-// with the x rows shifted by j share one dy load; 16-lane partial sums, reduced at the end.
+// with the x rows shifted by j share one dy load; per-lane partial sums, reduced at the end.
 inline void direct_conv_backward_weights(const DirectConvGeometry& g, const float* x, const float* dy, float* dW) {
-  using direct_conv_detail::tail_mask;
+  using namespace direct_conv_detail;
   constexpr int kMaxKernel = 8;
   const int k = g.kernel, OH = g.out_height(), OW = g.out_width();
   const int64_t in_plane = int64_t(g.height) * g.width, out_plane = int64_t(OH) * OW;
@@ -121,22 +152,21 @@ inline void direct_conv_backward_weights(const DirectConvGeometry& g, const floa
       for (int i = 0; i < k; ++i)
         for (int j0 = 0; j0 < k; j0 += kMaxKernel) {
           const int nj = std::min(kMaxKernel, k - j0);
-          __m512 acc[kMaxKernel];
-          for (int j = 0; j < kMaxKernel; ++j) acc[j] = _mm512_setzero_ps();
+          Vec acc[kMaxKernel];
+          for (int j = 0; j < kMaxKernel; ++j) acc[j] = zero();
           for (int oh = 0; oh < OH; ++oh) {
             const float* dyr = dy + o * out_plane + int64_t(oh) * OW;
             const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + j0;
-            for (int ow = 0; ow < OW; ow += 16) {
-              const __mmask16 m = tail_mask(OW - ow);
-              const __m512 d = _mm512_maskz_loadu_ps(m, dyr + ow);
-              for (int j = 0; j < nj; ++j)
-                acc[j] = _mm512_fmadd_ps(d, _mm512_maskz_loadu_ps(m, xr + ow + j), acc[j]);
+            for (int ow = 0; ow < OW; ow += kLanes) {
+              const Mask m = tail_mask(OW - ow);
+              const Vec d = load(m, dyr + ow);
+              for (int j = 0; j < nj; ++j) acc[j] = fmadd(d, load(m, xr + ow + j), acc[j]);
             }
           }
           float* dw = dW + ((int64_t(o) * g.channels + c) * k + i) * k + j0;
           for (int j = 0; j < nj; ++j) {
-            alignas(64) float lanes[16];  // (GCC 12 warns inside _mm512_reduce_add_ps)
-            _mm512_store_ps(lanes, acc[j]);
+            float lanes[kLanes];  // (GCC 12 warns inside _mm512_reduce_add_ps)
+            store(tail_mask(kLanes), lanes, acc[j]);
             float sum = 0;
             for (float v : lanes) sum += v;
             dw[j] += sum;
@@ -146,4 +176,4 @@ inline void direct_conv_backward_weights(const DirectConvGeometry& g, const floa
 
 }  // namespace transteleop
 
-#endif  // __AVX512F__
+#endif  // __AVX512F__ || (__AVX2__ && __FMA__)
