@@ -1,5 +1,6 @@
 #include "train/layers/conv2d.h"
 
+#include <array>
 #include <type_traits>
 
 #include "train/kernels/bf16_weights.h"
@@ -8,6 +9,7 @@
 #include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
 #include "train/kernels/image_group.h"
+#include "train/kernels/winograd23.h"
 #include "train/layers/conv_primitive_layer.h"
 #include "train/layers/weight_grad_reduce.h"
 
@@ -307,6 +309,78 @@ void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const T
   reduce.add_into(&L.dW, L.has_bias ? &L.db : nullptr);
 }
 
+// fp32 3x3 stride-1 convs with >= 16 channels on both sides (the residual blocks) on our Winograd
+// F(2x2, 3x3) kernels when Winograd is asked for and oneDNN has none on this CPU (below AVX-512).
+bool use_winograd23(const ExecContext& ctx, const Conv2dT<float>& L) {
+  return ctx.winograd && !ctx.bf16 && L.kernel == 3 && L.stride == 1 && L.in_channels >= 16 &&
+         L.out_channels >= 16 && !conv_winograd_available();
+}
+
+Winograd23Geometry winograd23_geometry(const Conv2dT<float>& L, const Shape& xs) {
+  Winograd23Geometry g;
+  g.channels = xs[1], g.height = xs[2], g.width = xs[3], g.out_channels = L.out_channels, g.pad = L.padding;
+  return g;
+}
+
+// Weights transformed once per forward (split over output channels), then the batch split over
+// the pool as everywhere else.
+void forward_winograd23(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
+                        Conv2dT<float>::Cache* c) {
+  const Winograd23Geometry g = winograd23_geometry(L, x.shape());
+  if (int64_t(c->W_wino.size()) < 2 * g.weights_size()) c->W_wino.resize(2 * g.weights_size());
+  ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
+    winograd23_transform_weights(g, L.W.data(), c->W_wino.data(), int(o0), int(o1));
+  });
+  const Shape& ys = y->shape();
+  const int64_t x_img = int64_t(g.channels) * g.height * g.width, hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
+  ctx.pool->parallel_for(x.dim(0), [&](int64_t n0, int64_t n1, int) {
+    winograd23_forward(g, int(n1 - n0), x.data() + n0 * x_img, c->W_wino.data(), y->data() + n0 * y_img);
+  });
+  add_bias(ctx, L, x.dim(0), hw, y->data());
+}
+
+// Each thread's chunk writes its dU part (scratch slot 2) and bias part (slot 3); the parts are
+// summed in thread order inside the final dU -> dW transform.
+void backward_winograd23(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
+                         const Conv2dT<float>::Cache& c, Tensor* dx) {
+  const Winograd23Geometry g = winograd23_geometry(L, x.shape());
+  const int threads = ctx.pool->num_threads();
+  constexpr int kMaxThreads = 64;
+  TT_CHECK(threads <= kMaxThreads, "the Winograd path supports up to ", kMaxThreads, " threads, the pool has ",
+           threads);
+  for (int t = 0; t < threads; ++t) {
+    ctx.scratch(t, 2).resize({int(g.weights_size())});
+    if (L.has_bias) ctx.scratch(t, 3).resize_zero({L.out_channels});
+  }
+  if (dx) dx->resize(x.shape());
+  const int64_t x_img = int64_t(g.channels) * g.height * g.width, hw = int64_t(dy.dim(2)) * dy.dim(3),
+                y_img = dy.dim(1) * hw;
+  std::array<bool, kMaxThreads> written{};
+  ctx.pool->parallel_for(x.dim(0), [&](int64_t n0, int64_t n1, int t) {
+    written[t] = true;
+    const float* dyc = dy.data() + n0 * y_img;
+    winograd23_backward(g, int(n1 - n0), x.data() + n0 * x_img, dyc, c.W_wino.data(), ctx.scratch(t, 2).data(),
+                        dx ? dx->data() + n0 * x_img : nullptr);
+    if (L.has_bias) {
+      float* db_t = ctx.scratch(t, 3).data();
+      for (int64_t n = 0; n < n1 - n0; ++n)
+        for (int o = 0; o < L.out_channels; ++o)
+          for (int64_t p = 0; p < hw; ++p) db_t[o] += dyc[n * y_img + o * hw + p];
+    }
+  });
+  std::array<const float*, kMaxThreads> parts{};
+  int num_parts = 0;
+  for (int t = 0; t < threads; ++t)
+    if (written[t]) {
+      parts[num_parts++] = ctx.scratch(t, 2).data();
+      if (L.has_bias)
+        for (int o = 0; o < L.out_channels; ++o) L.db[o] += ctx.scratch(t, 3)[o];
+    }
+  ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
+    winograd23_weight_grad(g, parts.data(), num_parts, L.dW.data(), int(o0), int(o1));
+  });
+}
+
 }  // namespace
 
 template <typename T>
@@ -315,6 +389,7 @@ void Conv2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, C
   c->x = &x;
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
+      if (use_winograd23(ctx, *this)) return forward_winograd23(ctx, *this, x, y, c);
       const ConvPrimitiveShape s = primitive_shape(*this, x.shape(), y->shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads())) return forward_primitive(ctx, *this, s, x, y, c);
       if (use_direct(*this)) return forward_direct(ctx, *this, x, y);
@@ -330,6 +405,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
            " does not match the forward output");
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
+      if (use_winograd23(ctx, *this)) return backward_winograd23(ctx, *this, *c.x, dy, c, dx);
       const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads()))
         return backward_primitive(ctx, *this, s, *c.x, dy, c, dx);
@@ -339,6 +415,8 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
   }
   backward_reference(*this, *c.x, dy, dx);
 }
+
+bool conv2d_uses_winograd23(const ExecContext& ctx, const Conv2d& L) { return ctx.fast && use_winograd23(ctx, L); }
 
 template struct Conv2dT<float>;
 template struct Conv2dT<double>;

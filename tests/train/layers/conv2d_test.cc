@@ -121,6 +121,7 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
     ThreadPool pool(2 + trial % 2);
     ExecContext ref(&pool), fast(&pool), bf16(&pool);
     ref.fast = false;
+    fast.winograd = false;  // (3x3 stride-1 trials would take our Winograd kernels on AVX2 CPUs)
     bf16.bf16 = true;
     const int cin = 16 + int(rng.index(25)), cout = 16 + int(rng.index(25));
     const int k = 1 + 2 * int(rng.index(3)), s = 1 + int(rng.index(2)), p = int(rng.index(k));
@@ -159,10 +160,11 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
   EXPECT_GE(used, 8) << "most trials must take the primitive path";
 }
 
-// oneDNN's Winograd kernels (3x3, stride 1, fp32; the residual blocks' convs) against the
-// reference and the direct primitives: random channel counts off the 16-channel blocking, padded
-// and unpadded, odd maps, 2 and 3 threads. Winograd rounds differently from the direct sum, so it
-// is held to 1e-5 of the output scale and required to differ from the direct result.
+// The Winograd kernels (3x3, stride 1, fp32; the residual blocks' convs): oneDNN's where it has
+// them (AVX-512), else ours (train/kernels/winograd23.h), against the reference and the direct
+// kernels: random channel counts off the 16-channel blocking, padded and unpadded, odd maps, 2
+// and 3 threads. Winograd rounds differently from the direct sum, so it is held to 1e-5 of the
+// output scale and required to differ from the direct result.
 TEST(Conv2dTest, WinogradPathMatchesReference) {
   Rng rng(11);
   int used = 0;
@@ -184,7 +186,9 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
     ps.n = n - n / pool.num_threads() * (pool.num_threads() - 1);  // the last chunk
     ps.in_channels = cin, ps.in_h = h, ps.in_w = w, ps.out_channels = cout, ps.out_h = ys[2];
     ps.out_w = ys[3], ps.kernel = 3, ps.stride = 1, ps.pad = p, ps.winograd = true;
-    const bool is_wino = conv_primitive_is_winograd(ps);
+    const bool is_wino = conv_primitive_is_winograd(ps) || conv2d_uses_winograd23(wino, L);
+    EXPECT_NE(conv_primitive_is_winograd(ps) && conv2d_uses_winograd23(wino, L), true) << "one Winograd at most";
+    EXPECT_FALSE(conv2d_uses_winograd23(direct, L));
     used += is_wino;
     ExecContext* ctxs[3] = {&ref, &wino, &direct};
     ConvRun r[3];
@@ -196,14 +200,9 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
       EXPECT_GT(testing::max_rel_diff(r[1].y, r[2].y), 0) << "Winograd really was used, trial " << trial;
     }
   }
-  if (conv_winograd_available()) {
-    EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
-  } else {
-    // Asking for Winograd where oneDNN has none (below AVX-512) must give the direct result.
-    EXPECT_EQ(used, 0);
-    std::printf("note: no Winograd kernels on this CPU (oneDNN ISA %s): checked the fallback only\n",
-                onednn_cpu_isa());
-  }
+  EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
+  std::printf("note: oneDNN ISA %s: %s Winograd kernels checked\n", onednn_cpu_isa(),
+              conv_winograd_available() ? "oneDNN's" : "our F(2x2, 3x3)");
 }
 
 // A Winograd layer on a batch of at least twice the thread count runs as one whole-batch call on
