@@ -259,7 +259,9 @@ TEST(TrainerCliTest, KilledAndResumedEqualsStraight) {
 }
 
 TEST(TrainerCliTest, CtrlCStopsAfterTheStepWithACheckpoint) {
-  const RunSetup s = make_setup("trainer_sigint", 50);
+  // (10000 epochs of 4 steps: far more than the run gets through before the signal, however the
+  // two processes are scheduled; with 50 epochs a loaded machine let it finish first.)
+  const RunSetup s = make_setup("trainer_sigint", 10000);
   pid_t pid;
   run_cli({"train", "--config", s.config, "--data", s.data, "--out", s.dir + "/run", "--max-steps", "0"}, &pid);
   // Wait until it trains (the first epoch end writes a checkpoint), then Ctrl-C.
@@ -268,7 +270,7 @@ TEST(TrainerCliTest, CtrlCStopsAfterTheStepWithACheckpoint) {
   EXPECT_EQ(wait_exit(pid), 130);
   const CheckpointMeta meta = read_checkpoint_meta(s.dir + "/run/last.ckpt");
   EXPECT_GE(meta.global_step, 4);
-  EXPECT_LT(meta.global_step, 200);
+  EXPECT_LT(meta.global_step, 10000 * 4) << "the run finished instead of stopping";
 }
 
 }  // namespace
