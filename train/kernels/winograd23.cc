@@ -1,3 +1,7 @@
+// The transforms run channels-last, vectorised across channels: each chunk's x (and dy) is
+// transposed to (n, H, W, C) first, the transformed tiles are (16, T, C) row-major, and the
+// outputs are transposed back to NCHW at the end (a few % of the pass; the per-tile scalar
+// transforms of NCHW planes had cost as much as the products).
 #include "train/kernels/winograd23.h"
 
 #include <algorithm>
@@ -9,218 +13,324 @@ namespace transteleop {
 
 namespace {
 
-// The 1-D maps of F(2, 3) (applied to the columns, then to the rows, of a tile) and their
-// adjoints. B^T: 4 -> 4 (input), G: 3 -> 4 (weights), A^T: 4 -> 2 (output).
-inline void bt(const float* r, int s, float* o, int os) {
-  o[0] = r[0] - r[2 * s], o[os] = r[s] + r[2 * s], o[2 * os] = r[2 * s] - r[s], o[3 * os] = r[s] - r[3 * s];
+// L channels at a time (8 = one AVX2 vector; 1 for the tail).
+template <int L>
+using Lanes = float[L];
+
+// The 1-D maps of F(2, 3), applied to rows r[0], r[s], ... of L lanes each, and their adjoints.
+// B^T: 4 -> 4 (input), G: 3 -> 4 (weights), A^T: 4 -> 2 (output).
+template <int L>
+inline void bt(const Lanes<L>* r, int s, Lanes<L>* o, int os) {
+  for (int j = 0; j < L; ++j) {
+    const float r0 = r[0][j], r1 = r[s][j], r2 = r[2 * s][j], r3 = r[3 * s][j];
+    o[0][j] = r0 - r2, o[os][j] = r1 + r2, o[2 * os][j] = r2 - r1, o[3 * os][j] = r1 - r3;
+  }
 }
-inline void b(const float* q, int s, float* o, int os) {  // adjoint of bt
-  o[0] = q[0], o[os] = q[s] - q[2 * s] + q[3 * s], o[2 * os] = q[s] + q[2 * s] - q[0], o[3 * os] = -q[3 * s];
+template <int L>
+inline void b(const Lanes<L>* q, int s, Lanes<L>* o, int os) {  // adjoint of bt
+  for (int j = 0; j < L; ++j) {
+    const float q0 = q[0][j], q1 = q[s][j], q2 = q[2 * s][j], q3 = q[3 * s][j];
+    o[0][j] = q0, o[os][j] = q1 - q2 + q3, o[2 * os][j] = q1 + q2 - q0, o[3 * os][j] = -q3;
+  }
 }
-inline void gm(const float* r, int s, float* o, int os) {
-  o[0] = r[0], o[os] = 0.5f * (r[0] + r[s] + r[2 * s]), o[2 * os] = 0.5f * (r[0] - r[s] + r[2 * s]),
-  o[3 * os] = r[2 * s];
+template <int L>
+inline void gm(const Lanes<L>* r, int s, Lanes<L>* o, int os) {
+  for (int j = 0; j < L; ++j) {
+    const float r0 = r[0][j], r1 = r[s][j], r2 = r[2 * s][j];
+    o[0][j] = r0, o[os][j] = 0.5f * (r0 + r1 + r2), o[2 * os][j] = 0.5f * (r0 - r1 + r2), o[3 * os][j] = r2;
+  }
 }
-inline void gt(const float* q, int s, float* o, int os) {  // adjoint of gm
-  o[0] = q[0] + 0.5f * (q[s] + q[2 * s]), o[os] = 0.5f * (q[s] - q[2 * s]),
-  o[2 * os] = 0.5f * (q[s] + q[2 * s]) + q[3 * s];
+template <int L>
+inline void gt(const Lanes<L>* q, int s, Lanes<L>* o, int os) {  // adjoint of gm
+  for (int j = 0; j < L; ++j) {
+    const float q0 = q[0][j], q1 = q[s][j], q2 = q[2 * s][j], q3 = q[3 * s][j];
+    o[0][j] = q0 + 0.5f * (q1 + q2), o[os][j] = 0.5f * (q1 - q2), o[2 * os][j] = 0.5f * (q1 + q2) + q3;
+  }
 }
-inline void at(const float* r, int s, float* o, int os) {
-  o[0] = r[0] + r[s] + r[2 * s], o[os] = r[s] - r[2 * s] - r[3 * s];
+template <int L>
+inline void at(const Lanes<L>* r, int s, Lanes<L>* o, int os) {
+  for (int j = 0; j < L; ++j) {
+    const float r1 = r[s][j], r2 = r[2 * s][j];
+    o[0][j] = r[0][j] + r1 + r2, o[os][j] = r1 - r2 - r[3 * s][j];
+  }
 }
-inline void a(const float* q, int s, float* o, int os) {  // adjoint of at
-  o[0] = q[0], o[os] = q[0] + q[s], o[2 * os] = q[0] - q[s], o[3 * os] = -q[s];
+template <int L>
+inline void a(const Lanes<L>* q, int s, Lanes<L>* o, int os) {  // adjoint of at
+  for (int j = 0; j < L; ++j) {
+    const float q0 = q[0][j], q1 = q[s][j];
+    o[0][j] = q0, o[os][j] = q0 + q1, o[2 * os][j] = q0 - q1, o[3 * os][j] = -q1;
+  }
 }
 
-// out (P x P) = F in F^T for a 1-D map F: Q -> P, in (Q x Q), both row-major.
-template <int Q, int P, void (*F)(const float*, int, float*, int)>
-inline void transform2d(const float* in, float* out) {
-  float tmp[P * Q];  // F applied to each column: (P x Q)
+// out (P x P) = F in F^T for a 1-D map F: Q -> P; in (Q x Q), row-major, L lanes per entry.
+template <int Q, int P, int L, void (*F)(const Lanes<L>*, int, Lanes<L>*, int)>
+inline void transform2d(const Lanes<L>* in, Lanes<L>* out) {
+  Lanes<L> tmp[P * Q];  // F applied to each column: (P x Q)
   for (int j = 0; j < Q; ++j) F(in + j, Q, tmp + j, Q);
   for (int i = 0; i < P; ++i) F(tmp + i * Q, 1, out + i * P, 1);
 }
 
+// The 2-D map of F applied channel by channel: in[k][c] (Q x Q rows) -> out[k][c] (P x P rows),
+// written or added, for channels [0, n); 8 channels at a time, then the tail one by one.
+template <int Q, int P, void (*F8)(const Lanes<8>*, int, Lanes<8>*, int),
+          void (*F1)(const Lanes<1>*, int, Lanes<1>*, int), bool kAccumulate>
+inline void map_rows(const float* const* in, float* const* out, int64_t n) {
+  int64_t c = 0;
+  for (; c + 8 <= n; c += 8) {
+    Lanes<8> x[Q * Q], y[P * P];
+    for (int k = 0; k < Q * Q; ++k)
+      for (int j = 0; j < 8; ++j) x[k][j] = in[k][c + j];
+    transform2d<Q, P, 8, F8>(x, y);
+    for (int k = 0; k < P * P; ++k)
+      for (int j = 0; j < 8; ++j) {
+        if (kAccumulate)
+          out[k][c + j] += y[k][j];
+        else
+          out[k][c + j] = y[k][j];
+      }
+  }
+  for (; c < n; ++c) {
+    Lanes<1> x[Q * Q], y[P * P];
+    for (int k = 0; k < Q * Q; ++k) x[k][0] = in[k][c];
+    transform2d<Q, P, 1, F1>(x, y);
+    for (int k = 0; k < P * P; ++k) {
+      if (kAccumulate)
+        out[k][c] += y[k][0];
+      else
+        out[k][c] = y[k][0];
+    }
+  }
+}
+
+// b (cols, rows) with row stride ldb = a (rows, cols) with row stride lda, transposed; 8 x 8 blocks.
+void transpose(const float* a, int64_t rows, int64_t cols, int64_t lda, float* b, int64_t ldb) {
+  constexpr int kB = 8;
+  for (int64_t r0 = 0; r0 < rows; r0 += kB)
+    for (int64_t c0 = 0; c0 < cols; c0 += kB) {
+      const int64_t r1 = std::min(rows, r0 + kB), c1 = std::min(cols, c0 + kB);
+      for (int64_t c = c0; c < c1; ++c)
+        for (int64_t r = r0; r < r1; ++r) b[c * ldb + r] = a[r * lda + c];
+    }
+}
+
 struct Buffers {
-  std::vector<float> v, m;  // V or dV (16, C, T); M or dM (16, O, T)
+  std::vector<float> xt;    // x (or dx) channels-last, (n, H, W, C)
+  std::vector<float> v;     // V or dV (16, T, C)
+  std::vector<float> m;     // M or dM (16, T, O)
+  std::vector<float> mt;    // dM transposed (16, O, T)
+  std::vector<float> yt;    // y or dy channels-last, (n, OH, OW, O)
+  std::vector<float> zero;  // a row of zeros (padding), and a row that absorbs dropped outputs
+  std::vector<float> sink;
 };
 Buffers& buffers() {
   static thread_local Buffers b;
   return b;
 }
-
-// V[xi][c][t] = (B^T d B)[xi] for every input tile d (zero outside the image).
-void input_transform(const Winograd23Geometry& g, int n, const float* x, float* V) {
-  const int C = g.channels, H = g.height, W = g.width, th = g.tiles_h(), tw = g.tiles_w();
-  const int64_t T = int64_t(n) * th * tw, xi_stride = int64_t(C) * T;
-  for (int img = 0; img < n; ++img)
-    for (int c = 0; c < C; ++c) {
-      const float* xc = x + (int64_t(img) * C + c) * H * W;
-      for (int ty = 0; ty < th; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          float d[16], v[16];
-          const int y0 = 2 * ty - g.pad, x0 = 2 * tx - g.pad;
-          for (int i = 0; i < 4; ++i)
-            for (int j = 0; j < 4; ++j) {
-              const int yy = y0 + i, xx = x0 + j;
-              d[i * 4 + j] = yy >= 0 && yy < H && xx >= 0 && xx < W ? xc[yy * W + xx] : 0.f;
-            }
-          transform2d<4, 4, bt>(d, v);
-          const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-          float* out = V + int64_t(c) * T + t;
-          for (int xi = 0; xi < 16; ++xi) out[xi * xi_stride] = v[xi];
-        }
-    }
+float* grown(std::vector<float>* v, int64_t n) {
+  if (int64_t(v->size()) < n) v->resize(n);
+  return v->data();
 }
 
-// dx (overwritten) = the adjoint of input_transform applied to dV.
-void input_adjoint(const Winograd23Geometry& g, int n, const float* dV, float* dx) {
-  const int C = g.channels, H = g.height, W = g.width, th = g.tiles_h(), tw = g.tiles_w();
-  const int64_t T = int64_t(n) * th * tw, xi_stride = int64_t(C) * T;
-  std::fill(dx, dx + int64_t(n) * C * H * W, 0.f);
-  for (int img = 0; img < n; ++img)
-    for (int c = 0; c < C; ++c) {
-      float* dxc = dx + (int64_t(img) * C + c) * H * W;
-      for (int ty = 0; ty < th; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-          const float* in = dV + int64_t(c) * T + t;
-          float v[16], d[16];
-          for (int xi = 0; xi < 16; ++xi) v[xi] = in[xi * xi_stride];
-          transform2d<4, 4, b>(v, d);
-          const int y0 = 2 * ty - g.pad, x0 = 2 * tx - g.pad;
-          for (int i = 0; i < 4; ++i)
-            for (int j = 0; j < 4; ++j) {
-              const int yy = y0 + i, xx = x0 + j;
-              if (yy >= 0 && yy < H && xx >= 0 && xx < W) dxc[yy * W + xx] += d[i * 4 + j];
-            }
-        }
-    }
+struct Chunk {
+  int64_t T, hw, ohw;
+};
+Chunk chunk_of(const Winograd23Geometry& g, int n) {
+  return {int64_t(n) * g.tiles_h() * g.tiles_w(), int64_t(g.height) * g.width,
+          int64_t(g.out_height()) * g.out_width()};
 }
 
-// y[img][o] tiles = A^T M A (rows/columns past the output dropped).
-void output_transform(const Winograd23Geometry& g, int n, const float* M, float* y) {
+// xt = x channels-last (n images of (C, hw) -> (hw, C)).
+void to_channels_last(const float* x, int n, int C, int64_t hw, float* xt) {
+  for (int img = 0; img < n; ++img) transpose(x + img * C * hw, C, hw, hw, xt + img * C * hw, C);
+}
+void from_channels_last(const float* xt, int n, int C, int64_t hw, float* x) {
+  for (int img = 0; img < n; ++img) transpose(xt + img * C * hw, hw, C, C, x + img * C * hw, hw);
+}
+
+// The (row pointer) of input pixel (yy, xx) of image img in xt, or the zero row outside.
+inline const float* pixel(const Winograd23Geometry& g, const float* xt, const float* zero, int img, int yy,
+                          int xx) {
+  if (yy < 0 || yy >= g.height || xx < 0 || xx >= g.width) return zero;
+  return xt + ((int64_t(img) * g.height + yy) * g.width + xx) * g.channels;
+}
+
+// V[xi][t][c] = (B^T d B)[xi] for every input tile d (zero outside the image).
+void input_transform(const Winograd23Geometry& g, int n, const float* xt, const float* zero, float* V) {
+  const int C = g.channels, th = g.tiles_h(), tw = g.tiles_w();
+  const int64_t T = chunk_of(g, n).T;
+  for (int img = 0; img < n; ++img)
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
+        const float* in[16];
+        float* out[16];
+        for (int i = 0; i < 4; ++i)
+          for (int j = 0; j < 4; ++j) in[i * 4 + j] = pixel(g, xt, zero, img, 2 * ty - g.pad + i, 2 * tx - g.pad + j);
+        for (int xi = 0; xi < 16; ++xi) out[xi] = V + (xi * T + t) * C;
+        map_rows<4, 4, bt<8>, bt<1>, false>(in, out, C);
+      }
+}
+
+// dxt (zeroed first) += the adjoint of input_transform applied to dV.
+void input_adjoint(const Winograd23Geometry& g, int n, const float* dV, float* dxt, float* sink) {
+  const int C = g.channels, th = g.tiles_h(), tw = g.tiles_w();
+  const int64_t T = chunk_of(g, n).T;
+  std::fill(dxt, dxt + int64_t(n) * g.height * g.width * C, 0.f);
+  for (int img = 0; img < n; ++img)
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
+        const float* in[16];
+        float* out[16];
+        for (int xi = 0; xi < 16; ++xi) in[xi] = dV + (xi * T + t) * C;
+        for (int i = 0; i < 4; ++i)
+          for (int j = 0; j < 4; ++j) {
+            const float* p = pixel(g, dxt, nullptr, img, 2 * ty - g.pad + i, 2 * tx - g.pad + j);
+            out[i * 4 + j] = p ? const_cast<float*>(p) : sink;  // padding: the gradient is dropped
+          }
+        map_rows<4, 4, b<8>, b<1>, true>(in, out, C);
+      }
+}
+
+// yt[img][2ty + i][2tx + j] = (A^T M A)[i][j] per tile (outputs past the map go to the sink).
+void output_transform(const Winograd23Geometry& g, int n, const float* M, float* yt, float* sink) {
   const int O = g.out_channels, OH = g.out_height(), OW = g.out_width(), th = g.tiles_h(), tw = g.tiles_w();
-  const int64_t T = int64_t(n) * th * tw, xi_stride = int64_t(O) * T;
+  const int64_t T = chunk_of(g, n).T;
   for (int img = 0; img < n; ++img)
-    for (int o = 0; o < O; ++o) {
-      float* yo = y + (int64_t(img) * O + o) * OH * OW;
-      for (int ty = 0; ty < th; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-          const float* in = M + int64_t(o) * T + t;
-          float m[16], r[4];
-          for (int xi = 0; xi < 16; ++xi) m[xi] = in[xi * xi_stride];
-          transform2d<4, 2, at>(m, r);
-          for (int i = 0; i < 2 && 2 * ty + i < OH; ++i)
-            for (int j = 0; j < 2 && 2 * tx + j < OW; ++j) yo[(2 * ty + i) * OW + 2 * tx + j] = r[i * 2 + j];
-        }
-    }
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
+        const float* in[16];
+        float* out[4];
+        for (int xi = 0; xi < 16; ++xi) in[xi] = M + (xi * T + t) * O;
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j) {
+            const int yy = 2 * ty + i, xx = 2 * tx + j;
+            out[i * 2 + j] = yy < OH && xx < OW ? yt + ((int64_t(img) * OH + yy) * OW + xx) * O : sink;
+          }
+        map_rows<4, 2, at<8>, at<1>, false>(in, out, O);
+      }
 }
 
-// dM[xi][o][t] = (A dY A^T)[xi], dY the tile's output gradient (zero past the output).
-void output_adjoint(const Winograd23Geometry& g, int n, const float* dy, float* dM) {
+// dM[xi][t][o] = (A dY A^T)[xi], dY the tile's output gradient (zero past the map).
+void output_adjoint(const Winograd23Geometry& g, int n, const float* dyt, const float* zero, float* dM) {
   const int O = g.out_channels, OH = g.out_height(), OW = g.out_width(), th = g.tiles_h(), tw = g.tiles_w();
-  const int64_t T = int64_t(n) * th * tw, xi_stride = int64_t(O) * T;
+  const int64_t T = chunk_of(g, n).T;
   for (int img = 0; img < n; ++img)
-    for (int o = 0; o < O; ++o) {
-      const float* dyo = dy + (int64_t(img) * O + o) * OH * OW;
-      for (int ty = 0; ty < th; ++ty)
-        for (int tx = 0; tx < tw; ++tx) {
-          float r[4], m[16];
-          for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j) {
-              const int yy = 2 * ty + i, xx = 2 * tx + j;
-              r[i * 2 + j] = yy < OH && xx < OW ? dyo[yy * OW + xx] : 0.f;
-            }
-          transform2d<2, 4, a>(r, m);
-          const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-          float* out = dM + int64_t(o) * T + t;
-          for (int xi = 0; xi < 16; ++xi) out[xi * xi_stride] = m[xi];
-        }
-    }
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) {
+        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
+        const float* in[4];
+        float* out[16];
+        for (int i = 0; i < 2; ++i)
+          for (int j = 0; j < 2; ++j) {
+            const int yy = 2 * ty + i, xx = 2 * tx + j;
+            in[i * 2 + j] = yy < OH && xx < OW ? dyt + ((int64_t(img) * OH + yy) * OW + xx) * O : zero;
+          }
+        for (int xi = 0; xi < 16; ++xi) out[xi] = dM + (xi * T + t) * O;
+        map_rows<2, 4, a<8>, a<1>, false>(in, out, O);
+      }
 }
 
 }  // namespace
 
 void winograd23_transform_weights(const Winograd23Geometry& g, const float* W, float* U, int o0, int o1) {
-  // In 16 x 16 blocks of (o, c), so that both U (c fastest) and U^T (o fastest) are written in
-  // 64-byte runs.
-  constexpr int kB = 16;
   const int C = g.channels, O = g.out_channels;
   const int64_t xi_stride = int64_t(O) * C;
-  float* UT = U + g.weights_size();
-  float block[16][kB][kB];  // [xi][o][c]
-  for (int ob = o0; ob < o1; ob += kB) {
-    const int no = std::min(kB, o1 - ob);
-    for (int cb = 0; cb < C; cb += kB) {
-      const int nc = std::min(kB, C - cb);
-      for (int o = 0; o < no; ++o)
-        for (int c = 0; c < nc; ++c) {
-          float u[16];
-          transform2d<3, 4, gm>(W + (int64_t(ob + o) * C + cb + c) * 9, u);
-          for (int xi = 0; xi < 16; ++xi) block[xi][o][c] = u[xi];
-        }
-      for (int xi = 0; xi < 16; ++xi) {
-        for (int o = 0; o < no; ++o)
-          std::copy(block[xi][o], block[xi][o] + nc, U + xi * xi_stride + int64_t(ob + o) * C + cb);
-        for (int c = 0; c < nc; ++c)
-          for (int o = 0; o < no; ++o) UT[xi * xi_stride + int64_t(cb + c) * O + ob + o] = block[xi][o][c];
-      }
-    }
+  Buffers& buf = buffers();
+  float* wt = grown(&buf.xt, 9 * int64_t(C));  // one output channel's W, (9, C)
+  for (int o = o0; o < o1; ++o) {
+    transpose(W + int64_t(o) * C * 9, C, 9, 9, wt, C);
+    const float* in[9];
+    float* out[16];
+    for (int k = 0; k < 9; ++k) in[k] = wt + k * C;
+    for (int xi = 0; xi < 16; ++xi) out[xi] = U + xi * xi_stride + int64_t(o) * C;
+    map_rows<3, 4, gm<8>, gm<1>, false>(in, out, C);
   }
+  float* UT = U + g.weights_size();
+  for (int xi = 0; xi < 16; ++xi)
+    transpose(U + xi * xi_stride + int64_t(o0) * C, o1 - o0, C, C, UT + xi * xi_stride + o0, O);
 }
 
 void winograd23_weight_grad(const Winograd23Geometry& g, const float* const* parts, int num_parts, float* dW,
                             int o0, int o1) {
   const int C = g.channels;
   const int64_t xi_stride = int64_t(g.out_channels) * C;
-  for (int o = o0; o < o1; ++o)
-    for (int c = 0; c < C; ++c) {
-      float u[16] = {}, w[9];
-      for (int k = 0; k < num_parts; ++k)
-        for (int xi = 0; xi < 16; ++xi) u[xi] += parts[k][xi * xi_stride + int64_t(o) * C + c];
-      transform2d<4, 3, gt>(u, w);
-      float* out = dW + (int64_t(o) * C + c) * 9;
-      for (int k = 0; k < 9; ++k) out[k] += w[k];
+  Buffers& buf = buffers();
+  float* sum = grown(&buf.v, 16 * int64_t(C));  // one output channel's dU, (16, C)
+  float* wt = grown(&buf.m, 9 * int64_t(C));    // its dW, (9, C)
+  for (int o = o0; o < o1; ++o) {
+    for (int xi = 0; xi < 16; ++xi) {
+      float* s = sum + xi * C;
+      std::fill(s, s + C, 0.f);
+      for (int k = 0; k < num_parts; ++k) {
+        const float* p = parts[k] + xi * xi_stride + int64_t(o) * C;
+        for (int c = 0; c < C; ++c) s[c] += p[c];
+      }
     }
+    const float* in[16];
+    float* out[9];
+    for (int xi = 0; xi < 16; ++xi) in[xi] = sum + xi * C;
+    for (int k = 0; k < 9; ++k) out[k] = wt + k * C;
+    map_rows<4, 3, gt<8>, gt<1>, false>(in, out, C);
+    float* dw = dW + int64_t(o) * C * 9;
+    for (int c = 0; c < C; ++c)
+      for (int k = 0; k < 9; ++k) dw[c * 9 + k] += wt[k * C + c];
+  }
 }
 
 void winograd23_forward(const Winograd23Geometry& g, int n, const float* x, const float* U, float* y) {
   const int C = g.channels, O = g.out_channels;
-  const int64_t T = int64_t(n) * g.tiles_h() * g.tiles_w();
+  const Chunk ch = chunk_of(g, n);
   Buffers& buf = buffers();
-  if (int64_t(buf.v.size()) < 16 * C * T) buf.v.resize(16 * C * T);
-  if (int64_t(buf.m.size()) < 16 * O * T) buf.m.resize(16 * O * T);
-  input_transform(g, n, x, buf.v.data());
+  float* xt = grown(&buf.xt, n * ch.hw * C);
+  float* V = grown(&buf.v, 16 * ch.T * C);
+  float* M = grown(&buf.m, 16 * ch.T * O);
+  float* yt = grown(&buf.yt, n * ch.ohw * O);
+  const float* zero = grown(&buf.zero, C);  // (only ever zero: grown() value-initialises)
+  float* sink = grown(&buf.sink, std::max(C, O));
+  to_channels_last(x, n, C, ch.hw, xt);
+  input_transform(g, n, xt, zero, V);
+  const float* UT = U + g.weights_size();
   for (int xi = 0; xi < 16; ++xi) {
-    GemmArgs p;  // M_xi (O, T) = U_xi (O, C) V_xi (C, T)
-    p.m = O, p.n = T, p.k = C, p.lda = C, p.ldb = T, p.ldc = T;
-    gemm_fast(p, U + int64_t(xi) * O * C, buf.v.data() + xi * C * T, buf.m.data() + xi * O * T);
+    GemmArgs p;  // M_xi (T, O) = V_xi (T, C) U^T_xi (C, O)
+    p.m = ch.T, p.n = O, p.k = C, p.lda = C, p.ldb = O, p.ldc = O;
+    gemm_fast(p, V + xi * ch.T * C, UT + int64_t(xi) * C * O, M + xi * ch.T * O);
   }
-  output_transform(g, n, buf.m.data(), y);
+  output_transform(g, n, M, yt, sink);
+  from_channels_last(yt, n, O, ch.ohw, y);
 }
 
 void winograd23_backward(const Winograd23Geometry& g, int n, const float* x, const float* dy, const float* U,
                          float* dU, float* dx) {
   const int C = g.channels, O = g.out_channels;
-  const int64_t T = int64_t(n) * g.tiles_h() * g.tiles_w();
+  const Chunk ch = chunk_of(g, n);
   Buffers& buf = buffers();
-  if (int64_t(buf.v.size()) < 16 * C * T) buf.v.resize(16 * C * T);
-  if (int64_t(buf.m.size()) < 16 * O * T) buf.m.resize(16 * O * T);
-  input_transform(g, n, x, buf.v.data());  // recomputed rather than kept from the forward
-  output_adjoint(g, n, dy, buf.m.data());
+  float* xt = grown(&buf.xt, n * ch.hw * C);
+  float* V = grown(&buf.v, 16 * ch.T * C);
+  float* dM = grown(&buf.m, 16 * ch.T * O);
+  float* dMT = grown(&buf.mt, 16 * ch.T * O);
+  float* dyt = grown(&buf.yt, n * ch.ohw * O);
+  const float* zero = grown(&buf.zero, std::max(C, O));
+  float* sink = grown(&buf.sink, std::max(C, O));
+  to_channels_last(x, n, C, ch.hw, xt);
+  input_transform(g, n, xt, zero, V);  // recomputed rather than kept from the forward
+  to_channels_last(dy, n, O, ch.ohw, dyt);
+  output_adjoint(g, n, dyt, zero, dM);
   for (int xi = 0; xi < 16; ++xi) {
-    GemmArgs p;  // dU_xi (O, C) = dM_xi (O, T) V_xi^T
-    p.trans_b = true, p.m = O, p.n = C, p.k = T, p.lda = T, p.ldb = T, p.ldc = C;
-    gemm_fast(p, buf.m.data() + xi * O * T, buf.v.data() + xi * C * T, dU + int64_t(xi) * O * C);
+    transpose(dM + xi * ch.T * O, ch.T, O, O, dMT + xi * ch.T * O, ch.T);
+    GemmArgs p;  // dU_xi (O, C) = dM_xi^T (O, T) V_xi (T, C)
+    p.m = O, p.n = C, p.k = ch.T, p.lda = ch.T, p.ldb = C, p.ldc = C;
+    gemm_fast(p, dMT + xi * ch.T * O, V + xi * ch.T * C, dU + int64_t(xi) * O * C);
   }
   if (!dx) return;
   for (int xi = 0; xi < 16; ++xi) {
-    GemmArgs p;  // dV_xi (C, T) = U_xi^T dM_xi, into the V buffer
-    p.m = C, p.n = T, p.k = O, p.lda = O, p.ldb = T, p.ldc = T;
-    gemm_fast(p, U + g.weights_size() + int64_t(xi) * O * C, buf.m.data() + xi * O * T, buf.v.data() + xi * C * T);
+    GemmArgs p;  // dV_xi (T, C) = dM_xi (T, O) U_xi (O, C), into the V buffer
+    p.m = ch.T, p.n = C, p.k = O, p.lda = O, p.ldb = C, p.ldc = C;
+    gemm_fast(p, dM + xi * ch.T * O, U + int64_t(xi) * O * C, V + xi * ch.T * C);
   }
-  input_adjoint(g, n, buf.v.data(), dx);
+  input_adjoint(g, n, V, xt, sink);  // dx channels-last, in the xt buffer
+  from_channels_last(xt, n, C, ch.hw, dx);
 }
 
 }  // namespace transteleop
