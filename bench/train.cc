@@ -221,7 +221,7 @@ int main(int argc, char** argv) {
               batch, steps, rounds);
   std::printf("CPU: %s; oneDNN ISA %s; bf16 kernels %s; Winograd kernels %s\n", cpu_model().c_str(),
               onednn_cpu_isa(), bf16_kernels_native() ? "native" : "none (bf16 emulated: slower than fp32)",
-              conv_winograd_available() ? "yes" : "none (fp32 = fp32d)");
+              conv_winograd_available() ? "oneDNN's" : "ours (F(2x2, 3x3); oneDNN has none here)");
   std::printf("PyTorch: 'torch' with the same malloc tuning as ours (the ratio's peer), 'torch-def'\n"
               "with glibc's default malloc; load = 1-minute load average when the row was printed.\n"
               "With --rounds R every configuration (PyTorch and ours) runs once per round, in turn, and\n"
