@@ -147,89 +147,94 @@ void from_channels_last(const float* xt, int n, int C, int64_t hw, float* x) {
   for (int img = 0; img < n; ++img) transpose(xt + img * C * hw, hw, C, C, x + img * C * hw, hw);
 }
 
-// The (row pointer) of input pixel (yy, xx) of image img in xt, or the zero row outside.
-inline const float* pixel(const Winograd23Geometry& g, const float* xt, const float* zero, int img, int yy,
-                          int xx) {
-  if (yy < 0 || yy >= g.height || xx < 0 || xx >= g.width) return zero;
-  return xt + ((int64_t(img) * g.height + yy) * g.width + xx) * g.channels;
+// f(img, ty, tx, t) for every tile of the chunk, t = its index in the transformed arrays.
+template <typename F>
+void for_each_tile(const Winograd23Geometry& g, int n, F&& f) {
+  const int th = g.tiles_h(), tw = g.tiles_w();
+  for (int img = 0; img < n; ++img)
+    for (int ty = 0; ty < th; ++ty)
+      for (int tx = 0; tx < tw; ++tx) f(img, ty, tx, (int64_t(img) * th + ty) * tw + tx);
+}
+
+// rows[16]: the channels-last rows of a tile's 4x4 input patch in xt (width C), `outside` for
+// the positions in the zero padding.
+template <typename P>
+void patch_rows(const Winograd23Geometry& g, P* xt, P* outside, int img, int ty, int tx, P** rows) {
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) {
+      const int yy = 2 * ty - g.pad + i, xx = 2 * tx - g.pad + j;
+      rows[i * 4 + j] = yy < 0 || yy >= g.height || xx < 0 || xx >= g.width
+                            ? outside
+                            : xt + ((int64_t(img) * g.height + yy) * g.width + xx) * g.channels;
+    }
+}
+
+// rows[4]: the channels-last rows of a tile's 2x2 outputs in yt (width O), `outside` for the
+// positions past the map.
+template <typename P>
+void output_rows(const Winograd23Geometry& g, P* yt, P* outside, int img, int ty, int tx, P** rows) {
+  const int OH = g.out_height(), OW = g.out_width();
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      const int yy = 2 * ty + i, xx = 2 * tx + j;
+      rows[i * 2 + j] = yy < OH && xx < OW ? yt + ((int64_t(img) * OH + yy) * OW + xx) * g.out_channels : outside;
+    }
+}
+
+// rows[16]: tile t's rows in a transformed array (16, T, width).
+template <typename P>
+void coordinate_rows(P* base, int64_t T, int64_t t, int width, P** rows) {
+  for (int xi = 0; xi < 16; ++xi) rows[xi] = base + (xi * T + t) * width;
 }
 
 // V[xi][t][c] = (B^T d B)[xi] for every input tile d (zero outside the image).
 void input_transform(const Winograd23Geometry& g, int n, const float* xt, const float* zero, float* V) {
-  const int C = g.channels, th = g.tiles_h(), tw = g.tiles_w();
   const int64_t T = chunk_of(g, n).T;
-  for (int img = 0; img < n; ++img)
-    for (int ty = 0; ty < th; ++ty)
-      for (int tx = 0; tx < tw; ++tx) {
-        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-        const float* in[16];
-        float* out[16];
-        for (int i = 0; i < 4; ++i)
-          for (int j = 0; j < 4; ++j) in[i * 4 + j] = pixel(g, xt, zero, img, 2 * ty - g.pad + i, 2 * tx - g.pad + j);
-        for (int xi = 0; xi < 16; ++xi) out[xi] = V + (xi * T + t) * C;
-        map_rows<4, 4, bt<8>, bt<1>, false>(in, out, C);
-      }
+  for_each_tile(g, n, [&](int img, int ty, int tx, int64_t t) {
+    const float* in[16];
+    float* out[16];
+    patch_rows(g, xt, zero, img, ty, tx, in);
+    coordinate_rows(V, T, t, g.channels, out);
+    map_rows<4, 4, bt<8>, bt<1>, false>(in, out, g.channels);
+  });
 }
 
-// dxt (zeroed first) += the adjoint of input_transform applied to dV.
+// dxt (zeroed first) += the adjoint of input_transform applied to dV (the padding's share goes
+// to the sink).
 void input_adjoint(const Winograd23Geometry& g, int n, const float* dV, float* dxt, float* sink) {
-  const int C = g.channels, th = g.tiles_h(), tw = g.tiles_w();
   const int64_t T = chunk_of(g, n).T;
-  std::fill(dxt, dxt + int64_t(n) * g.height * g.width * C, 0.f);
-  for (int img = 0; img < n; ++img)
-    for (int ty = 0; ty < th; ++ty)
-      for (int tx = 0; tx < tw; ++tx) {
-        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-        const float* in[16];
-        float* out[16];
-        for (int xi = 0; xi < 16; ++xi) in[xi] = dV + (xi * T + t) * C;
-        for (int i = 0; i < 4; ++i)
-          for (int j = 0; j < 4; ++j) {
-            const float* p = pixel(g, dxt, nullptr, img, 2 * ty - g.pad + i, 2 * tx - g.pad + j);
-            out[i * 4 + j] = p ? const_cast<float*>(p) : sink;  // padding: the gradient is dropped
-          }
-        map_rows<4, 4, b<8>, b<1>, true>(in, out, C);
-      }
+  std::fill(dxt, dxt + int64_t(n) * g.height * g.width * g.channels, 0.f);
+  for_each_tile(g, n, [&](int img, int ty, int tx, int64_t t) {
+    const float* in[16];
+    float* out[16];
+    coordinate_rows(dV, T, t, g.channels, in);
+    patch_rows(g, dxt, sink, img, ty, tx, out);
+    map_rows<4, 4, b<8>, b<1>, true>(in, out, g.channels);
+  });
 }
 
 // yt[img][2ty + i][2tx + j] = (A^T M A)[i][j] per tile (outputs past the map go to the sink).
 void output_transform(const Winograd23Geometry& g, int n, const float* M, float* yt, float* sink) {
-  const int O = g.out_channels, OH = g.out_height(), OW = g.out_width(), th = g.tiles_h(), tw = g.tiles_w();
   const int64_t T = chunk_of(g, n).T;
-  for (int img = 0; img < n; ++img)
-    for (int ty = 0; ty < th; ++ty)
-      for (int tx = 0; tx < tw; ++tx) {
-        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-        const float* in[16];
-        float* out[4];
-        for (int xi = 0; xi < 16; ++xi) in[xi] = M + (xi * T + t) * O;
-        for (int i = 0; i < 2; ++i)
-          for (int j = 0; j < 2; ++j) {
-            const int yy = 2 * ty + i, xx = 2 * tx + j;
-            out[i * 2 + j] = yy < OH && xx < OW ? yt + ((int64_t(img) * OH + yy) * OW + xx) * O : sink;
-          }
-        map_rows<4, 2, at<8>, at<1>, false>(in, out, O);
-      }
+  for_each_tile(g, n, [&](int img, int ty, int tx, int64_t t) {
+    const float* in[16];
+    float* out[4];
+    coordinate_rows(M, T, t, g.out_channels, in);
+    output_rows(g, yt, sink, img, ty, tx, out);
+    map_rows<4, 2, at<8>, at<1>, false>(in, out, g.out_channels);
+  });
 }
 
 // dM[xi][t][o] = (A dY A^T)[xi], dY the tile's output gradient (zero past the map).
 void output_adjoint(const Winograd23Geometry& g, int n, const float* dyt, const float* zero, float* dM) {
-  const int O = g.out_channels, OH = g.out_height(), OW = g.out_width(), th = g.tiles_h(), tw = g.tiles_w();
   const int64_t T = chunk_of(g, n).T;
-  for (int img = 0; img < n; ++img)
-    for (int ty = 0; ty < th; ++ty)
-      for (int tx = 0; tx < tw; ++tx) {
-        const int64_t t = (int64_t(img) * th + ty) * tw + tx;
-        const float* in[4];
-        float* out[16];
-        for (int i = 0; i < 2; ++i)
-          for (int j = 0; j < 2; ++j) {
-            const int yy = 2 * ty + i, xx = 2 * tx + j;
-            in[i * 2 + j] = yy < OH && xx < OW ? dyt + ((int64_t(img) * OH + yy) * OW + xx) * O : zero;
-          }
-        for (int xi = 0; xi < 16; ++xi) out[xi] = dM + (xi * T + t) * O;
-        map_rows<2, 4, a<8>, a<1>, false>(in, out, O);
-      }
+  for_each_tile(g, n, [&](int img, int ty, int tx, int64_t t) {
+    const float* in[4];
+    float* out[16];
+    output_rows(g, dyt, zero, img, ty, tx, in);
+    coordinate_rows(dM, T, t, g.out_channels, out);
+    map_rows<2, 4, a<8>, a<1>, false>(in, out, g.out_channels);
+  });
 }
 
 }  // namespace
