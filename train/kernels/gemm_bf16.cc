@@ -2,10 +2,11 @@
 // accumulation and output (AVX512-BF16 where the CPU has it, emulated by oneDNN on other AVX-512
 // CPUs). oneDNN 2.6 has no bf16 matmul below AVX-512 (AVX2-only CPUs such as AMD Zen 3): there
 // the bf16 operands are widened back to fp32 (exactly) and multiplied by the fp32 sgemm, the same
-// numerics as the bf16 kernels up to summation order, and slower than plain fp32. The operands keep their storage layout: a
-// transposed operand is described to oneDNN by its strides, so conversion is a contiguous pass and
-// pre-converted operands (Bf16Operands) are used as they are. Primitives are cached per calling
-// thread and shape, conversion buffers grow only, so steady-state calls do not allocate.
+// numerics as the bf16 kernels up to summation order, and slower than plain fp32. The operands
+// keep their storage layout: a transposed operand is described to oneDNN by its strides, so
+// conversion is a contiguous pass and pre-converted operands (Bf16Operands) are used as they are.
+// Primitives are cached per calling thread and shape, conversion buffers grow only, so
+// steady-state calls do not allocate.
 #include <cstring>
 #include <map>
 #include <tuple>

@@ -339,43 +339,28 @@ void forward_winograd23(ExecContext& ctx, const Conv2dT<float>& L, const Tensor&
   add_bias(ctx, L, x.dim(0), hw, y->data());
 }
 
-// Each thread's chunk writes its dU part (scratch slot 2) and bias part (slot 3); the parts are
-// summed in thread order inside the final dU -> dW transform.
+// Each thread's chunk writes its dU part and bias part (WeightGradReduce's buffers, sized for
+// dU); the dU parts are summed in thread order inside the final dU -> dW transform.
 void backward_winograd23(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
                          const Conv2dT<float>::Cache& c, Tensor* dx) {
   const Winograd23Geometry g = winograd23_geometry(L, x.shape());
-  const int threads = ctx.pool->num_threads();
-  constexpr int kMaxThreads = 64;
-  TT_CHECK(threads <= kMaxThreads, "the Winograd path supports up to ", kMaxThreads, " threads, the pool has ",
-           threads);
-  for (int t = 0; t < threads; ++t) {
-    ctx.scratch(t, 2).resize({int(g.weights_size())});
-    if (L.has_bias) ctx.scratch(t, 3).resize_zero({L.out_channels});
-  }
+  WeightGradReduce reduce(ctx, g.weights_size(), L.has_bias ? L.out_channels : 0);
   if (dx) dx->resize(x.shape());
   const int64_t x_img = int64_t(g.channels) * g.height * g.width, hw = int64_t(dy.dim(2)) * dy.dim(3),
                 y_img = dy.dim(1) * hw;
-  std::array<bool, kMaxThreads> written{};
   ctx.pool->parallel_for(x.dim(0), [&](int64_t n0, int64_t n1, int t) {
-    written[t] = true;
+    reduce.beta_for(t);  // marks the part written (winograd23_backward overwrites it)
     const float* dyc = dy.data() + n0 * y_img;
-    winograd23_backward(g, int(n1 - n0), x.data() + n0 * x_img, dyc, c.W_wino.data(), ctx.scratch(t, 2).data(),
+    winograd23_backward(g, int(n1 - n0), x.data() + n0 * x_img, dyc, c.W_wino.data(), reduce.weight_part(t),
                         dx ? dx->data() + n0 * x_img : nullptr);
-    if (L.has_bias) {
-      float* db_t = ctx.scratch(t, 3).data();
+    if (float* db_t = reduce.bias_part(t))
       for (int64_t n = 0; n < n1 - n0; ++n)
         for (int o = 0; o < L.out_channels; ++o)
           for (int64_t p = 0; p < hw; ++p) db_t[o] += dyc[n * y_img + o * hw + p];
-    }
   });
-  std::array<const float*, kMaxThreads> parts{};
-  int num_parts = 0;
-  for (int t = 0; t < threads; ++t)
-    if (written[t]) {
-      parts[num_parts++] = ctx.scratch(t, 2).data();
-      if (L.has_bias)
-        for (int o = 0; o < L.out_channels; ++o) L.db[o] += ctx.scratch(t, 3)[o];
-    }
+  std::array<const float*, WeightGradReduce::kMaxThreads> parts{};
+  const int num_parts = reduce.weight_parts(parts.data());
+  if (L.has_bias) reduce.add_bias_into(&L.db);
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
     winograd23_weight_grad(g, parts.data(), num_parts, L.dW.data(), int(o0), int(o1));
   });

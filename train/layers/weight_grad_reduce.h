@@ -42,15 +42,26 @@ class WeightGradReduce {
         for (int64_t i = b; i < e; ++i) (*dW)[i] += part[i];
       }
     }, 4096);
-    if (db)
-      for (int t = 0; t < threads; ++t) {
-        const float* part = ctx_.scratch(t, 3).data();
-        for (int64_t i = 0; i < bias_size_; ++i) (*db)[i] += part[i];
-      }
+    if (db) add_bias_into(db);
   }
 
- private:
+  // For layers whose weight gradient is a transform of the summed parts (the Winograd path):
+  // the written weight parts in thread order into parts[]; returns their count.
+  int weight_parts(const float** parts) const {
+    int n = 0;
+    for (int t = 0; t < ctx_.pool->num_threads(); ++t)
+      if (written_[t]) parts[n++] = ctx_.scratch(t, 2).data();
+    return n;
+  }
+  void add_bias_into(Tensor* db) {
+    for (int t = 0; t < ctx_.pool->num_threads(); ++t) {
+      const float* part = ctx_.scratch(t, 3).data();
+      for (int64_t i = 0; i < bias_size_; ++i) (*db)[i] += part[i];
+    }
+  }
   static constexpr int kMaxThreads = 64;
+
+ private:
   ExecContext& ctx_;
   int64_t weight_size_, bias_size_;
   std::array<bool, kMaxThreads> written_{};  // whether thread t's weight part holds values
