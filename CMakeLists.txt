@@ -11,6 +11,7 @@ endif()
 option(TT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TT_WERROR "Treat warnings as errors on project targets" ON)
 option(TT_NATIVE "Tune for the build machine (-march=native)" ON)
+option(TT_PCH "Precompile the standard library, Eigen and GoogleTest headers" ON)
 
 if(TT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -28,6 +29,17 @@ if(TT_WERROR)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# Precompiled headers: parsing the standard library and Eigen (and GoogleTest in the test
+# binaries) was about half of every translation unit's compile time. tt_precompile(target [extra
+# headers]) gives a target its own precompiled header (one per target, so flags always match).
+set(TT_PCH_HEADERS <algorithm> <array> <cmath> <cstdint> <cstdio> <cstring> <filesystem> <fstream>
+    <functional> <map> <memory> <random> <sstream> <string> <vector> <Eigen/Core> <Eigen/Geometry>)
+function(tt_precompile target)
+  if(TT_PCH)
+    target_precompile_headers(${target} PRIVATE ${TT_PCH_HEADERS} ${ARGN})
+  endif()
+endfunction()
 # Debian splits OpenCV; only core/imgproc/imgcodecs are installed (libopencv-dev would pull ~190
 # packages and is the only one shipping OpenCVConfig.cmake), so the target is declared here.
 find_path(TT_OPENCV_INCLUDE opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)

@@ -7,6 +7,7 @@ if(TT_DATASET_SOURCES)
   target_include_directories(tt_dataset PUBLIC ${CMAKE_SOURCE_DIR})
   target_include_directories(tt_dataset SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
   target_link_libraries(tt_dataset PUBLIC tt_render Ceres::ceres ${HDF5_C_LIBRARIES} PRIVATE tt_warnings)
+  tt_precompile(tt_dataset)
 endif()
 
 # The source revision stored in every shard's attributes (read at configure time).

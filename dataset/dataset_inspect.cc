@@ -280,8 +280,8 @@ cv::Mat3b pair_contact_sheet(const std::vector<Pair>& pairs, const std::vector<s
     images.push_back(overlay);
     const std::string caption = captions.empty() ? "" : captions[i];
     labels.push_back(caption.empty() ? "human" : caption + " human");
-    labels.push_back("robot");
-    labels.push_back("keypoints + alpha");
+    labels.emplace_back("robot");  // (emplace: GCC 12's false -Warray-bounds on a moved temporary)
+    labels.emplace_back("keypoints + alpha");
   }
   if (images.empty()) {
     cv::Mat3b empty(tile, cv::Vec3b(40, 40, 40));

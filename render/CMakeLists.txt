@@ -6,3 +6,4 @@ target_link_libraries(tt_render
   PUBLIC Eigen3::Eigen tt_opencv yaml-cpp Threads::Threads
   PRIVATE tt_warnings PkgConfig::OSMESA PkgConfig::ASSIMP PkgConfig::URDFDOM)
 target_compile_definitions(tt_render PRIVATE TT_ASSET_CACHE="${TT_ASSET_CACHE}")
+tt_precompile(tt_render)

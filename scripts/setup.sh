@@ -4,7 +4,8 @@
 # 1. installs the Debian packages the project needs (only the missing ones; idempotent),
 # 2. fetches the human hand mesh (WebXR generic-hand, MIT) from the npm registry into
 #    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256,
-# 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build in build-asan/).
+# 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build of the tests and the
+#    CLI in build-asan/).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -15,7 +16,7 @@ for arg in "$@"; do
   case "$arg" in
     --asan) asan=1 ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$arg' (valid: --asan, --no-build)" >&2; exit 2 ;;
   esac
 done
@@ -78,6 +79,8 @@ if ((build)); then
   fi
   say "building in $dir/"
   cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null || fail "cmake configure ($dir)"
-  ninja -C "$dir" || fail "build ($dir)"
+  # The sanitizer build is for the tests: its benchmarks would measure the instrumentation.
+  targets=(); ((asan)) && targets=(render_tests dataset_tests train_tests transteleop)
+  ninja -C "$dir" "${targets[@]}" || fail "build ($dir)"
 fi
 say "done"

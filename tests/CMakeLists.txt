@@ -9,6 +9,7 @@ target_compile_definitions(render_tests PRIVATE
   TT_SHARED_DIR="${TT_SHARED_DIR}" TT_ASSET_CACHE="${TT_ASSET_CACHE}"
   TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop" TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(render_tests transteleop)
+tt_precompile(render_tests <gtest/gtest.h>)
 gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 file(GLOB_RECURSE TT_TRAIN_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/train/*_test.cc)
@@ -18,6 +19,7 @@ if(TT_TRAIN_TESTS)
   target_compile_definitions(train_tests PRIVATE TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop")
   add_dependencies(train_tests transteleop)
+  tt_precompile(train_tests <gtest/gtest.h>)
   gtest_discover_tests(train_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()
 
@@ -29,5 +31,6 @@ if(TT_DATASET_TESTS)
     TT_SHARED_DIR="${TT_SHARED_DIR}" TT_ASSET_CACHE="${TT_ASSET_CACHE}"
     TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop" TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(dataset_tests transteleop)
+  tt_precompile(dataset_tests <gtest/gtest.h>)
   gtest_discover_tests(dataset_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()

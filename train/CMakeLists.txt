@@ -6,6 +6,9 @@ if(TT_TRAIN_SOURCES)
   # Adam's update takes a square root per parameter: without errno semantics it vectorises
   # (vsqrtps instead of a scalar vsqrtss with a branch to sqrtf); nothing reads errno there.
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam.cc PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+  # (Its own flags would not match the target's precompiled header.)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  tt_precompile(tt_train)
   # oneDNN (Debian libdnnl-dev) for the blocked fp32 sgemm and the bf16 matmul; it is built
 # against libgomp, whose omp_set_num_threads keeps each call on the calling thread.
 find_library(TT_DNNL_LIBRARY dnnl REQUIRED)

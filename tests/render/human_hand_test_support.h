@@ -23,7 +23,11 @@
 namespace transteleop::testing_support {
 
 inline std::string generic_hand_path(HandSide side) {
-  return std::string(TT_ASSET_CACHE) + "/generic-hand/" + hand_side_name(side) + ".glb";
+  // Appended in place: GCC 12 reports a false -Warray-bounds on the chained operator+ (inlined
+  // string moves) once the standard headers come from the precompiled header.
+  std::string path = TT_ASSET_CACHE;
+  path.append("/generic-hand/").append(hand_side_name(side)).append(".glb");
+  return path;
 }
 
 // Loads once per process. Returns nullptr after recording a test failure when the file is not
