@@ -3,11 +3,12 @@ file(GLOB_RECURSE TT_TRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 if(TT_TRAIN_SOURCES)
   add_library(tt_train STATIC ${TT_TRAIN_SOURCES})
   target_include_directories(tt_train PUBLIC ${CMAKE_SOURCE_DIR})
-  # Adam's update takes a square root per parameter: without errno semantics it vectorises
-  # (vsqrtps instead of a scalar vsqrtss with a branch to sqrtf); nothing reads errno there.
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam.cc PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-  # (Its own flags would not match the target's precompiled header.)
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/optim/adam.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  # Two flags that change no result but let the element-wise loops vectorise: Adam's square root
+  # without errno semantics (vsqrtps instead of a scalar vsqrtss with a branch to sqrtf; nothing
+  # here reads errno), and selects on a comparison (the fused (leaky) ReLU of BatchNorm, whose
+  # forward and backward row loops stayed scalar: under -ftrapping-math an ordered comparison may
+  # raise FE_INVALID, so GCC will not if-convert it; nothing here tests or traps FP exceptions).
+  target_compile_options(tt_train PRIVATE -fno-math-errno -fno-trapping-math)
   tt_precompile(tt_train)
   # oneDNN (Debian libdnnl-dev) for the blocked fp32 sgemm and the bf16 matmul; it is built
 # against libgomp, whose omp_set_num_threads keeps each call on the calling thread.
