@@ -44,10 +44,9 @@ double row_sum(int64_t n, F&& f) {
 
 // The per-row passes, as functions of pointers and values so that they vectorise (inside the
 // parallel_for lambdas, captured references defeat GCC's vectoriser). y may be x and dx may be dy
-// (in place): element i is read before it is written, so there is no dependence across i. Both
-// arms of an activation's select are computed first, and tt_train builds with -fno-trapping-math
-// (train/CMakeLists.txt): otherwise GCC neither speculates the arm's multiplication nor
-// if-converts the comparison, and these loops stay scalar.
+// (in place): element i is read before it is written, so there is no dependence across i. The
+// selects of the fused activation vectorise only because tt_train builds with -fno-trapping-math
+// (train/CMakeLists.txt); without it these loops are scalar.
 template <typename T>
 void normalize_row(int64_t n, const T* x, T* y, T* __restrict xhat, T mean, T inv, T g, T bt, T slope) {
 #pragma GCC ivdep
@@ -55,8 +54,7 @@ void normalize_row(int64_t n, const T* x, T* y, T* __restrict xhat, T mean, T in
     const T xh = (x[i] - mean) * inv;
     xhat[i] = xh;
     const T z = g * xh + bt;
-    const T leaky = slope * z;
-    y[i] = z > T(0) ? z : leaky;
+    y[i] = z > T(0) ? z : slope * z;
   }
 }
 // dx = k (dy - a - xhat b)
@@ -72,8 +70,7 @@ void input_grad_row_act(int64_t n, const T* dy, const T* __restrict xhat, T* dx,
 #pragma GCC ivdep
   for (int64_t i = 0; i < n; ++i) {
     const T d = dy[i];
-    const T leaky = slope * d;
-    const T dz = g * xhat[i] + bt > T(0) ? d : leaky;
+    const T dz = g * xhat[i] + bt > T(0) ? d : slope * d;
     dx[i] = k * (dz - a - xhat[i] * b);
   }
 }
@@ -84,10 +81,7 @@ template <typename T>
 void grad_sums_row(int64_t n, const T* __restrict dy, const T* __restrict xhat, T g, T bt, T slope, bool act,
                    double* s_dz, double* s_dzx) {
   double a[kLanes] = {}, b[kLanes] = {};
-  auto dz = [=](int64_t i) {
-    const T d = dy[i], leaky = slope * d;
-    return !act || g * xhat[i] + bt > T(0) ? d : leaky;
-  };
+  auto dz = [=](int64_t i) { return !act || g * xhat[i] + bt > T(0) ? dy[i] : slope * dy[i]; };
   int64_t i = 0;
   for (; i + kLanes <= n; i += kLanes)
     for (int l = 0; l < kLanes; ++l) {
