@@ -1,7 +1,11 @@
 // transteleop train --config CFG --data DIR --out RUN [--resume]: trains a model on dataset
 // shards (train/loop/trainer.h). Under mpirun each process is one rank of a data-parallel run.
+#include <pthread.h>
+
+#include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <thread>
 
 #include "cli/args.h"
 #include "cli/commands.h"
@@ -21,6 +25,53 @@ extern "C" void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
 }
+
+// oneDNN's JIT sgemm points the stack pointer into a heap buffer while it runs (oneDNN issue
+// 4845): a signal handled on such a thread pushes its frame into the heap, and the process later
+// aborts in free() ("corrupted size vs. prev_size") or crashes. So SIGINT and SIGTERM are blocked
+// in this thread before any compute thread starts (threads inherit the mask), and a watcher
+// thread takes them with sigwait. Threads that libraries started before this (OpenBLAS's, TBB's)
+// never run oneDNN code; if the kernel hands them the signal, on_sigint runs on their own stack.
+class StopSignals {
+ public:
+  StopSignals() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set_, &old_mask_);
+    std::signal(SIGINT, on_sigint);
+    std::signal(SIGTERM, on_sigint);
+    watcher_ = std::thread([this] {
+      bool first = true;
+      for (;;) {
+        int sig = 0;
+        if (sigwait(&set_, &sig) != 0 || done_.load()) return;
+        if (first && !g_stop.load()) {
+          on_sigint(sig);
+          first = false;
+          continue;
+        }
+        // A second signal: its default action (the process ends now).
+        std::signal(sig, SIG_DFL);
+        pthread_sigmask(SIG_UNBLOCK, &set_, nullptr);
+        raise(sig);
+      }
+    });
+  }
+  ~StopSignals() {
+    done_.store(true);
+    pthread_kill(watcher_.native_handle(), SIGTERM);  // wakes its sigwait
+    watcher_.join();
+    pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  sigset_t set_, old_mask_;
+  std::atomic<bool> done_{false};
+  std::thread watcher_;
+};
 
 }  // namespace
 
@@ -55,8 +106,7 @@ int run_train_command(int argc, char** argv) {
   if (p.has("max-steps")) o.max_steps = p.get_int("max-steps");
   if (p.has("threads")) o.threads = p.get_int("threads");
   o.stop = &g_stop;
-  std::signal(SIGINT, on_sigint);
-  std::signal(SIGTERM, on_sigint);
+  const StopSignals stop_signals;
 
   if (!launched_by_mpi()) {
     const TrainRunResult r = run_training(o);
