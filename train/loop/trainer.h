@@ -35,7 +35,11 @@ struct TrainRunOptions {
   int64_t max_steps = -1;       // overrides train.max_steps when >= 0
   int threads = -1;             // overrides train.threads when >= 0
   Collective* collective = nullptr;       // null: one process
-  const std::atomic<bool>* stop = nullptr;  // set (by a SIGINT handler): stop after this step
+  // Set (by a SIGINT handler): stop after this step. The handler must not run on a thread that
+  // computes: oneDNN's JIT sgemm moves the stack pointer into the heap, where a signal frame then
+  // lands (cli/cmd_train.cc's StopSignals blocks the signals there and takes them on a thread
+  // of its own).
+  const std::atomic<bool>* stop = nullptr;
   std::FILE* out = stderr;      // progress and messages (rank 0)
 };
 
