@@ -42,13 +42,11 @@ class StopSignals {
     std::signal(SIGINT, on_sigint);
     std::signal(SIGTERM, on_sigint);
     watcher_ = std::thread([this] {
-      bool first = true;
       for (;;) {
         int sig = 0;
         if (sigwait(&set_, &sig) != 0 || done_.load()) return;
-        if (first && !g_stop.load()) {
+        if (!g_stop.load()) {  // the first signal (whichever thread took it)
           on_sigint(sig);
-          first = false;
           continue;
         }
         // A second signal: its default action (the process ends now).
