@@ -4,9 +4,11 @@
 // Prints median images/s, peak RSS and the ratio ours / PyTorch.
 //
 //   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
-//               [--rounds 1] [--no-bf16] [--no-direct] [--no-torch]
+//               [--rounds 1] [--no-bf16] [--no-direct] [--no-torch] [--fp32p]
 // Rows: fp32 (default kernels: Winograd for the 3x3 stride-1 convs), fp32d (direct kernels only,
-// the algorithm PyTorch uses), bf16 (bf16 matrix inputs, fp32 accumulation).
+// the algorithm PyTorch uses), bf16 (bf16 matrix inputs, fp32 accumulation); with --fp32p also
+// fp32p: fp32 with every primitive layer's backward on the oneDNN primitives (on CPUs without
+// AVX-512 the default runs the 3x3 stride-2 layers' backward on im2col + sgemm instead).
 // Each configuration runs in its own child process so its peak RSS is its own.
 #include <malloc.h>
 #include <sys/resource.h>
@@ -39,7 +41,8 @@ struct Result {
 };
 
 // Runs in the child: the timed train steps; prints the median step time to fd.
-void child_step(TransteleopVariant variant, int threads, bool bf16, bool winograd, int batch, int steps, int fd) {
+void child_step(TransteleopVariant variant, int threads, bool bf16, bool winograd, ExecContext::ConvBackward cb,
+                int batch, int steps, int fd) {
   TransteleopConfig cfg;
   cfg.variant = variant;
   TransteleopNet net(cfg);
@@ -49,6 +52,7 @@ void child_step(TransteleopVariant variant, int threads, bool bf16, bool winogra
   ExecContext ctx(&pool);
   ctx.bf16 = bf16;
   ctx.winograd = winograd;
+  ctx.conv_backward = cb;
   Adam adam(net.params(), AdamOptions{});
   Tensor x({batch, 1, 96, 96}), target({batch, 1, 96, 96}), alpha({batch, 1, 96, 96}), tj({batch, 22});
   for (int64_t i = 0; i < x.size(); ++i) {
@@ -187,7 +191,7 @@ int main(int argc, char** argv) {
   int batch = 32, steps = 5, rounds = 1;
   std::vector<std::string> variants{"compact", "paper"};
   std::vector<int> thread_counts{1, 2};
-  bool bf16 = true, torch = true, direct = true;
+  bool bf16 = true, torch = true, direct = true, fp32p = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -207,9 +211,10 @@ int main(int argc, char** argv) {
     } else if (a == "--no-bf16") bf16 = false;
     else if (a == "--no-torch") torch = false;
     else if (a == "--no-direct") direct = false;
+    else if (a == "--fp32p") fp32p = true;
     else {
       std::fprintf(stderr, "unknown option '%s' (expected --batch, --steps, --rounds, --variants, "
-                   "--threads, --no-bf16, --no-direct, --no-torch)\n", a.c_str());
+                   "--threads, --no-bf16, --no-direct, --no-torch, --fp32p)\n", a.c_str());
       return 2;
     }
   }
@@ -235,6 +240,7 @@ int main(int argc, char** argv) {
       // fp32: the default kernels (Winograd for the 3x3 stride-1 convs); fp32d: direct kernels
       // only (PyTorch's algorithm); bf16: bf16 matrix inputs (direct kernels).
       std::vector<std::string> precs{"fp32"};
+      if (fp32p) precs.push_back("fp32p");
       if (direct) precs.push_back("fp32d");
       if (bf16) precs.push_back("bf16");
       std::vector<double> torch_ips, torch_mb, torch_def_ips;
@@ -252,7 +258,12 @@ int main(int argc, char** argv) {
           const std::string& prec = precs[k];
           Result r;
           const std::string out = run_child(
-              [&](int fd) { child_step(variant, t, prec == "bf16", prec == "fp32", batch, steps, fd); }, {},
+              [&](int fd) {
+                child_step(variant, t, prec == "bf16", prec == "fp32" || prec == "fp32p",
+                           prec == "fp32p" ? ExecContext::ConvBackward::kPrimitives : ExecContext::ConvBackward::kAuto,
+                           batch, steps, fd);
+              },
+              {},
               &r.peak_rss_mb, &r.ok);
           if (r.ok) r.img_per_s = batch / std::stod(out);
           ours_ips[k].push_back(r.img_per_s), ours_mb[k].push_back(r.peak_rss_mb);

@@ -20,6 +20,11 @@ struct ExecContext {
   bool fast = true;      // float layers use the blocked-GEMM path; false = simple reference loops
   bool bf16 = false;     // fast path feeds bf16 inputs to the matrix products (fp32 accumulate)
   bool winograd = true;  // fp32 3x3 stride-1 convolutions (>= 16 channels) on Winograd kernels
+  // The backward passes of conv/deconv layers whose forward runs on oneDNN primitives: on the
+  // primitives too, or on im2col + sgemm. kAuto takes conv_primitive_backward_preferred's choice
+  // for this CPU; benchmarks and tests force one or the other.
+  enum class ConvBackward { kAuto, kPrimitives, kGemm };
+  ConvBackward conv_backward = ConvBackward::kAuto;
 
   // Data-parallel training: the ranks that share the global batch. BatchNorm's training-mode
   // statistics then span the global batch (synchronised BN), so a step gives the same result

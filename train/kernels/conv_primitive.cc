@@ -295,6 +295,11 @@ bool conv_primitive_wanted(const ConvPrimitiveShape& s) {
   return s.in_channels >= 16 && s.out_channels >= 16;
 }
 
+bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s) {
+  static const bool avx512 = std::strncmp(onednn_cpu_isa(), "avx512", 6) == 0;
+  return avx512 || s.bf16 || s.kernel != 3 || s.stride != 2;
+}
+
 bool conv_primitive_supported(const ConvPrimitiveShape& s) {
   OmpTeam team(s.omp_threads);
   return entry(state(), s).ok;
@@ -344,7 +349,7 @@ bool conv_primitive_usable(ConvPrimitiveShape s, int threads) {
 }
 
 void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const float* W,
-                                    ConvPrimitiveWeights* w) {
+                                    ConvPrimitiveWeights* w, bool backward_data) {
   // Any chunk's entry has the layer's weight layouts; the last chunk is never empty.
   const int64_t n = s.n, parts = n <= 1 ? 1 : threads;
   s.n = int(n - n * (parts - 1) / parts);
@@ -362,7 +367,8 @@ void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const flo
   };
   copy(e.w_to_f, e.f_w, &w->forward);
   w->shared = e.f_w == e.d_w;
-  if (!w->shared) copy(e.w_to_d, e.d_w, &w->backward_data);
+  if (!w->shared && backward_data) copy(e.w_to_d, e.d_w, &w->backward_data);
+  w->backward_ready = w->shared || backward_data;
   w->prepared = true;
 }
 
@@ -398,6 +404,8 @@ void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const 
       "convolution backward weights");
   reorder(st, e.dw_to_plain, sp, dw, dW);
   if (!dx) return;
+  TT_CHECK(w.backward_ready, "conv_primitive_backward: the forward prepared no backward-data weights (was "
+           "ExecContext::conv_backward changed between the forward and the backward?)");
   // Data: the reordered dy is shared when both primitives take the same layout (the usual case);
   // diff_src goes to act_a (src is no longer needed).
   const void* ddst = e.d_ddst == e.w_ddst

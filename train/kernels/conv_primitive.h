@@ -53,11 +53,21 @@ class AlignedBytes {
 struct ConvPrimitiveWeights {
   AlignedBytes forward, backward_data;
   bool shared = false;    // backward data uses the forward copy (same layout)
+  bool backward_ready = false;  // shared, or backward_data made (conv_primitive_prepare_weights)
   bool prepared = false;  // set by conv_primitive_prepare_weights (the layer took this path)
 };
 
 // Whether the primitives take this layer at all (both sides >= 16 channels, the blocking unit).
 bool conv_primitive_wanted(const ConvPrimitiveShape& s);
+// Whether a layer whose forward runs on the primitives should run its backward passes on them
+// too. False for fp32 3x3 stride-2 layers (the encoder's downsampling convs, the decoder's
+// deconvs) on CPUs where oneDNN has no AVX-512 kernels: there its `jit:avx2` backward weights
+// runs at about 30-40 GFLOP/s against 45-55 forward, and the layers' im2col + sgemm backward
+// measured faster (bench/conv.cc: the compact step's eight such layers, forward + backward,
+// 0.88x the time with the backward on the primitives, at 1 and at 2 threads; per layer 0.64-1.04x,
+// the two 96x96 / 48x48 convs about equal). Their forward stays on the primitives, which
+// measured faster or equal there. On AVX-512 the primitives measured faster in all three passes.
+bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s);
 // Whether oneDNN provides all three primitives for this shape (creates and caches them).
 bool conv_primitive_supported(const ConvPrimitiveShape& s);
 
@@ -75,8 +85,10 @@ const char* onednn_cpu_isa();
 
 // Reorders the plain weights W into *w for the primitives of every chunk of the batch s.n split
 // over `threads` (the weight layouts are fixed per layer geometry). Requires conv_primitive_usable.
+// Without `backward_data` only the forward's copy is made (the backward will not run on the
+// primitives).
 void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const float* W,
-                                    ConvPrimitiveWeights* w);
+                                    ConvPrimitiveWeights* w, bool backward_data = true);
 
 // y = conv(x) (no bias).
 void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const ConvPrimitiveWeights& w,

@@ -392,7 +392,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
     if (ctx.fast) {
       if (use_winograd23(ctx, *this)) return backward_winograd23(ctx, *this, *c.x, dy, c, dx);
       const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx);
-      if (conv_primitive_usable(s, ctx.pool->num_threads()))
+      if (conv_primitive_usable(s, ctx.pool->num_threads()) && backward_on_primitives(ctx, s))
         return backward_primitive(ctx, *this, s, *c.x, dy, c, dx);
       if (use_direct(*this)) return backward_direct(ctx, *this, *c.x, dy, dx);
       return backward_fast(ctx, *this, *c.x, dy, c, dx);

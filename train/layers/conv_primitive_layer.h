@@ -29,6 +29,16 @@ inline bool whole_batch_call(const ExecContext& ctx, const ConvPrimitiveShape& s
   return conv_primitive_is_winograd(*w);
 }
 
+// Whether a primitive layer's backward runs on the primitives (see ExecContext::conv_backward).
+inline bool backward_on_primitives(const ExecContext& ctx, const ConvPrimitiveShape& s) {
+  switch (ctx.conv_backward) {
+    case ExecContext::ConvBackward::kPrimitives: return true;
+    case ExecContext::ConvBackward::kGemm: return false;
+    case ExecContext::ConvBackward::kAuto: break;
+  }
+  return conv_primitive_backward_preferred(s);
+}
+
 template <typename Layer>
 void add_bias(ExecContext& ctx, const Layer& L, int64_t n, int64_t hw, float* y) {
   if (!L.has_bias) return;
@@ -46,7 +56,7 @@ void forward_primitive(ExecContext& ctx, const Layer& L, ConvPrimitiveShape s, c
                        typename Layer::Cache* c) {
   const Shape xs = x.shape(), ys = y->shape();
   const int64_t x_img = int64_t(xs[1]) * xs[2] * xs[3], hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
-  conv_primitive_prepare_weights(s, ctx.pool->num_threads(), L.W.data(), &c->W_prim);
+  conv_primitive_prepare_weights(s, ctx.pool->num_threads(), L.W.data(), &c->W_prim, backward_on_primitives(ctx, s));
   ConvPrimitiveShape whole;
   if (whole_batch_call(ctx, s, &whole)) {
     conv_primitive_forward(whole, x.data(), c->W_prim, y->data());

@@ -238,7 +238,7 @@ void ConvTranspose2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
       const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx.bf16);
-      if (conv_primitive_usable(s, ctx.pool->num_threads()))
+      if (conv_primitive_usable(s, ctx.pool->num_threads()) && backward_on_primitives(ctx, s))
         return backward_primitive(ctx, *this, s, *c.x, dy, c, dx);
       return backward_fast(ctx, *this, *c.x, dy, c, dx);
     }

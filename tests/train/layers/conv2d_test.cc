@@ -156,6 +156,17 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
                    "trial " + std::to_string(trial) + " ctx " + std::to_string(i));
     }
     EXPECT_GT(testing::max_rel_diff(r[2].y, r[1].y), 0) << "bf16 really was used, trial " << trial;
+    // Both backward kernels behind a primitive forward, whichever this CPU's default is.
+    for (const auto cb : {ExecContext::ConvBackward::kPrimitives, ExecContext::ConvBackward::kGemm}) {
+      ExecContext forced(&pool);
+      forced.winograd = false;
+      forced.conv_backward = cb;
+      const ConvRun rf = run_conv(forced, L, x, dy);
+      EXPECT_EQ(rf.primitive, usable) << "trial " << trial;
+      expect_close(rf, r[0], 1e-5, bias,
+                   "trial " + std::to_string(trial) + " backward forced onto " +
+                       (cb == ExecContext::ConvBackward::kGemm ? "im2col" : "primitives"));
+    }
   }
   EXPECT_GE(used, 8) << "most trials must take the primitive path";
 }

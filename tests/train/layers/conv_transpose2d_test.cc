@@ -123,22 +123,27 @@ TEST(ConvTranspose2dTest, PrimitivePathMatchesReference) {
     ps16.bf16 = true;
     const bool usable16 = conv_primitive_usable(ps16, pool.num_threads());
     EXPECT_EQ(usable16, usable && bf16_kernels_native()) << "trial " << trial;
-    Tensor y[3], dx[3], dW[3], db[3];
-    ExecContext* ctxs[3] = {&ref, &fast, &bf16};
-    for (int i = 0; i < 3; ++i) {
+    // Contexts 3 and 4: the backward forced onto the primitives and onto im2col (either may be
+    // this CPU's default behind a primitive forward).
+    ExecContext back_prim(&pool), back_gemm(&pool);
+    back_prim.conv_backward = ExecContext::ConvBackward::kPrimitives;
+    back_gemm.conv_backward = ExecContext::ConvBackward::kGemm;
+    Tensor y[5], dx[5], dW[5], db[5];
+    ExecContext* ctxs[5] = {&ref, &fast, &bf16, &back_prim, &back_gemm};
+    for (int i = 0; i < 5; ++i) {
       ConvTranspose2d::Cache c;
       L.dW.zero();
       if (bias) L.db.zero();
       L.forward(*ctxs[i], x, &y[i], &c);
       L.backward(*ctxs[i], dy, c, &dx[i]);
       if (i > 0) {
-        EXPECT_EQ(c.W_prim.prepared, i == 1 ? usable : usable16) << "the layer takes the primitive path iff usable";
+        EXPECT_EQ(c.W_prim.prepared, i == 2 ? usable16 : usable) << "the layer takes the primitive path iff usable";
       }
       dW[i] = L.dW;
       db[i] = L.db;
     }
-    for (int i = 1; i < 3; ++i) {
-      const double tol = i == 1 ? 1e-5 : 2e-2;
+    for (int i = 1; i < 5; ++i) {
+      const double tol = i == 2 ? 2e-2 : 1e-5;
       EXPECT_LT(testing::max_rel_diff(y[i], y[0]), tol) << "trial " << trial << " ctx " << i;
       EXPECT_LT(testing::max_rel_diff(dx[i], dx[0]), tol) << "trial " << trial << " ctx " << i;
       EXPECT_LT(testing::max_rel_diff(dW[i], dW[0]), tol) << "trial " << trial << " ctx " << i;
