@@ -252,9 +252,6 @@ void winograd23_transform_weights(const Winograd23Geometry& g, const float* W, f
     for (int xi = 0; xi < 16; ++xi) out[xi] = U + xi * xi_stride + int64_t(o) * C;
     map_rows<3, 4, gm<8>, gm<1>, false>(in, out, C);
   }
-  float* UT = U + g.weights_size();
-  for (int xi = 0; xi < 16; ++xi)
-    transpose(U + xi * xi_stride + int64_t(o0) * C, o1 - o0, C, C, UT + xi * xi_stride + o0, O);
 }
 
 void winograd23_weight_grad(const Winograd23Geometry& g, const float* const* parts, int num_parts, float* dW,
@@ -296,11 +293,10 @@ void winograd23_forward(const Winograd23Geometry& g, int n, const float* x, cons
   float* sink = grown(&buf.sink, std::max(C, O));
   to_channels_last(x, n, C, ch.hw, xt);
   input_transform(g, n, xt, zero, V);
-  const float* UT = U + g.weights_size();
   for (int xi = 0; xi < 16; ++xi) {
-    GemmArgs p;  // M_xi (T, O) = V_xi (T, C) U^T_xi (C, O)
-    p.m = ch.T, p.n = O, p.k = C, p.lda = C, p.ldb = O, p.ldc = O;
-    gemm_fast(p, V + xi * ch.T * C, UT + int64_t(xi) * C * O, M + xi * ch.T * O);
+    GemmArgs p;  // M_xi (T, O) = V_xi (T, C) U_xi^T (C, O)
+    p.trans_b = true, p.m = ch.T, p.n = O, p.k = C, p.lda = C, p.ldb = C, p.ldc = O;
+    gemm_fast(p, V + xi * ch.T * C, U + int64_t(xi) * O * C, M + xi * ch.T * O);
   }
   output_transform(g, n, M, yt, sink);
   from_channels_last(yt, n, O, ch.ohw, y);

@@ -22,13 +22,13 @@ struct Winograd23Geometry {
   int out_width() const { return width + 2 * pad - 2; }
   int tiles_h() const { return (out_height() + 1) / 2; }
   int tiles_w() const { return (out_width() + 1) / 2; }
-  int64_t weights_size() const { return int64_t(16) * out_channels * channels; }  // U, U^T and dU each
+  int64_t weights_size() const { return int64_t(16) * out_channels * channels; }  // U and dU each
 };
 
-// U (16, O, C) and right after it U^T (16, C, O) (the backward-data product then runs
-// untransposed: oneDNN's sgemm measured 41 GFLOP/s transposed-A against 64-71 on these shapes)
-// from W (O, C, 3, 3), output channels [o0, o1) (split the call across threads). U holds
-// 2 * weights_size() floats.
+// U (16, O, C) from W (O, C, 3, 3), output channels [o0, o1) (split the call across threads).
+// The forward multiplies by U_xi^T as a transposed-B product, which oneDNN's sgemm runs as fast
+// as the plain one on these shapes (65-82 GFLOP/s, one thread; a transposed A is the slow case,
+// 43-57), so no transposed copy is kept.
 void winograd23_transform_weights(const Winograd23Geometry& g, const float* W, float* U, int o0, int o1);
 
 // y (n, O, OH, OW) = conv(x (n, C, H, W)) without bias, overwritten. U as transformed above.

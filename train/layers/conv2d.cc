@@ -327,7 +327,7 @@ Winograd23Geometry winograd23_geometry(const Conv2dT<float>& L, const Shape& xs)
 void forward_winograd23(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
                         Conv2dT<float>::Cache* c) {
   const Winograd23Geometry g = winograd23_geometry(L, x.shape());
-  if (int64_t(c->W_wino.size()) < 2 * g.weights_size()) c->W_wino.resize(2 * g.weights_size());
+  if (int64_t(c->W_wino.size()) < g.weights_size()) c->W_wino.resize(g.weights_size());
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
     winograd23_transform_weights(g, L.W.data(), c->W_wino.data(), int(o0), int(o1));
   });
