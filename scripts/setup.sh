@@ -77,6 +77,8 @@ if ((build)); then
   else
     dir=build; flags=(-DCMAKE_BUILD_TYPE=Release)
   fi
+  # The real-URDF render tests read the team's shared assets (default: ../shared beside the checkout).
+  [[ -n "${TT_SHARED_DIR:-}" ]] && flags+=("-DTT_SHARED_DIR=$TT_SHARED_DIR")
   say "building in $dir/"
   cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null || fail "cmake configure ($dir)"
   # The sanitizer build is for the tests: its benchmarks would measure the instrumentation.

@@ -58,7 +58,8 @@ inline std::string shadow_urdf_path() {
 inline bool shadow_urdf_present() {
   if (std::filesystem::exists(shadow_urdf_path())) return true;
   ADD_FAILURE() << "test data " << shadow_urdf_path()
-                << " is missing (TT_SHARED_DIR should point at the team's shared/ folder)";
+                << " is missing (TT_SHARED_DIR should point at the team's shared/ folder: "
+                   "TT_SHARED_DIR=/path/to/shared scripts/test.sh, or cmake -DTT_SHARED_DIR=...)";
   return false;
 }
 

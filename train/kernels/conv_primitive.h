@@ -64,7 +64,7 @@ bool conv_primitive_wanted(const ConvPrimitiveShape& s);
 // deconvs) on CPUs where oneDNN has no AVX-512 kernels: there its `jit:avx2` backward weights
 // runs at about 30-40 GFLOP/s against 45-55 forward, and the layers' im2col + sgemm backward
 // measured faster (bench/conv.cc: the compact step's eight such layers, forward + backward,
-// 0.88x the time with the backward on the primitives, at 1 and at 2 threads; per layer 0.64-1.04x,
+// 0.88-0.93x the time with the backward on the primitives, at 1 and at 2 threads; per layer 0.64-1.06x,
 // the two 96x96 / 48x48 convs about equal). Their forward stays on the primitives, which
 // measured faster or equal there. On AVX-512 the primitives measured faster in all three passes.
 bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s);

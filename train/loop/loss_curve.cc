@@ -24,13 +24,23 @@ std::string tick_text(double v) {
   return buf;
 }
 
+// Puts text with its centre at x (kept inside the image) and its baseline at y.
+void put_centred(cv::Mat3b& img, const std::string& text, int x, int y, double scale) {
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline);
+  const int left = std::clamp(x - size.width / 2, 2, std::max(2, img.cols - size.width - 2));
+  cv::putText(img, text, {left, y}, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, 1, cv::LINE_AA);
+}
+
 void draw_panel(cv::Mat3b& img, const CurvePanel& panel) {
   img.setTo(cv::Vec3b(255, 255, 255));
   const int x0 = kLeft, x1 = kWidth - kRight, y0 = kTop, y1 = kHeight - kBottom;
   double xmin = INFINITY, xmax = -INFINITY, lmin = INFINITY, lmax = -INFINITY;
+  bool integer_x = true;
   for (auto& s : panel.series)
     for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       if (!(s.y[i] > 0) || !std::isfinite(s.y[i]) || !std::isfinite(s.x[i])) continue;
+      integer_x = integer_x && s.x[i] == std::round(s.x[i]);
       xmin = std::min(xmin, s.x[i]);
       xmax = std::max(xmax, s.x[i]);
       lmin = std::min(lmin, std::log10(s.y[i]));
@@ -58,13 +68,11 @@ void draw_panel(cv::Mat3b& img, const CurvePanel& panel) {
     cv::putText(img, tick_text(std::pow(10.0, l)), {5, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 {0, 0, 0}, 1, cv::LINE_AA);
   }
-  for (int k = 0; k <= 4; ++k) {
-    const double x = xmin + (xmax - xmin) * k / 4;
-    cv::putText(img, tick_text(x), {px(x) - 15, y1 + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0},
-                1, cv::LINE_AA);
+  for (const double x : curve_ticks(xmin, xmax, integer_x)) {
+    cv::line(img, {px(x), y1}, {px(x), y1 + 4}, {0, 0, 0}, 1);
+    put_centred(img, integer_x ? std::to_string(std::llround(x)) : tick_text(x), px(x), y1 + 18, 0.4);
   }
-  cv::putText(img, panel.x_label, {(x0 + x1) / 2 - 20, y1 + 40}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              {0, 0, 0}, 1, cv::LINE_AA);
+  put_centred(img, panel.x_label, (x0 + x1) / 2, y1 + 40, 0.45);
   for (size_t k = 0; k < panel.series.size(); ++k) {
     const CurveSeries& s = panel.series[k];
     const cv::Scalar colour = kColours[k % std::size(kColours)];
@@ -87,6 +95,29 @@ void draw_panel(cv::Mat3b& img, const CurvePanel& panel) {
 }
 
 }  // namespace
+
+std::vector<double> curve_ticks(double xmin, double xmax, bool integer) {
+  std::vector<double> ticks;
+  if (!(xmax > xmin) || !std::isfinite(xmin) || !std::isfinite(xmax)) {
+    if (std::isfinite(xmin)) ticks.push_back(xmin);
+    return ticks;
+  }
+  const double raw = (xmax - xmin) / 6, magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10 * magnitude;
+  for (const double m : {1.0, 2.0, 2.5, 5.0})
+    if (m * magnitude >= raw && (!integer || m * magnitude == std::round(m * magnitude))) {
+      step = m * magnitude;
+      break;
+    }
+  if (integer) step = std::max(1.0, std::round(step));
+  const double first = std::ceil(xmin / step - 1e-9);
+  for (int k = 0;; ++k) {
+    const double t = (first + k) * step;
+    if (t > xmax + 1e-9 * step) break;
+    ticks.push_back(t);
+  }
+  return ticks;
+}
 
 void write_curve_png(const std::string& path, const std::vector<CurvePanel>& panels) {
   cv::Mat3b img(kHeight * int(std::max<size_t>(1, panels.size())), kWidth, cv::Vec3b(255, 255, 255));

@@ -19,6 +19,11 @@ struct CurvePanel {
   std::vector<CurveSeries> series;
 };
 
+// The x-axis tick positions of a panel over [xmin, xmax]: the multiples of a round step (1, 2,
+// 2.5 or 5 times a power of ten) that fall in the range, about 4-8 of them; with `integer` (steps,
+// epochs) only whole numbers.
+std::vector<double> curve_ticks(double xmin, double xmax, bool integer);
+
 // Writes the panels stacked vertically (each 900 x 360 px) to `path` (PNG). Throws Error naming
 // the file when it cannot be written.
 void write_curve_png(const std::string& path, const std::vector<CurvePanel>& panels);
