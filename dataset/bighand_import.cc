@@ -126,6 +126,7 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
     config.package_paths.push_back(resolve(base_dir, p));
   config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
+  read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
   robot.finish();
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve(base_dir, human.get<std::string>("mesh", ""));
@@ -257,8 +258,11 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
   shared->config = config;
   shared->depth_dir = depth_dir;
   shared->frames = std::move(plan.frames);
+  RobotRenderOptions render;
+  render.primitive_segments = config.robot_primitive_segments;
+  render.at_crop_resolution = config.robot_render_at_crop_resolution;
   shared->robot = load_robot_pair_models(config.robot_model, config.package_paths,
-                                         config.mapping_path, config.retarget, config.robot_crop);
+                                         config.mapping_path, config.retarget, config.robot_crop, render);
   validate_hand_crop(config.human_crop);
   const HandSide side = shared->robot->mapping.human_side;
   const HumanHandModel human = HumanHandModel::load(

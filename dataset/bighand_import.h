@@ -24,7 +24,8 @@
 //   camera: {fx_px: 475.066, fy_px: 475.066, cx_px: 315.945, cy_px: 245.287,
 //            width_px: 640, height_px: 480}                    # the recording's intrinsics
 //   robot: {model: builtin:shadow_e_right, package_paths: [], mapping: <file>,   # required mapping
-//           cull_back_faces: true}
+//           cull_back_faces: true, primitive_segments: 8, render_at_crop_resolution: true}
+//                              # the robot image is made as in dataset_config.h (robot_view.h)
 //   human: {mesh: ""}          # the human hand model, for the retargeting's prototype seeds
 //   retarget: {...}  human_crop: {...}  robot_crop: {...}      # as in dataset_config.h
 // The text stored in every shard (generator_config) is the config followed by a comment line
@@ -63,7 +64,9 @@ struct BigHandImportConfig {
   std::string robot_model = "builtin:shadow_e_right";
   std::vector<std::string> package_paths;
   std::string mapping_path;
-  bool robot_cull_back_faces = true;  // as in dataset_config.h
+  bool robot_cull_back_faces = true;  // these three as in dataset_config.h
+  int robot_primitive_segments = 8;
+  bool robot_render_at_crop_resolution = true;
   std::string human_mesh_path;
   RetargetOptions retarget;
   HandCropOptions human_crop;

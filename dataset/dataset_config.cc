@@ -27,6 +27,14 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
 
 }  // namespace
 
+void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop) {
+  *segments = robot.get<int>("primitive_segments", *segments);
+  if (*segments < 3)
+    throw Error(str(robot.where(), ": primitive_segments = ", *segments,
+                    ", expected >= 3 (segments around a cylinder or sphere)"));
+  *at_crop = robot.get<bool>("render_at_crop_resolution", *at_crop);
+}
+
 SplitSpec read_split_spec(ConfigReader split) {
   SplitSpec spec;
   spec.where = split.where();
@@ -121,12 +129,7 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
     config.package_paths.push_back(resolve(base_dir, p));
   config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
-  config.robot_primitive_segments = robot.get<int>("primitive_segments", config.robot_primitive_segments);
-  if (config.robot_primitive_segments < 3)
-    throw Error(str(robot.where(), ": primitive_segments = ", config.robot_primitive_segments,
-                    ", expected >= 3 (segments around a cylinder or sphere)"));
-  config.robot_render_at_crop_resolution =
-      robot.get<bool>("render_at_crop_resolution", config.robot_render_at_crop_resolution);
+  read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
   robot.finish();
 
   ConfigReader human = root.section("human");

@@ -95,6 +95,10 @@ struct SplitSpec {
 // Throws Error for a section with neither or both forms, fractions outside [0, 1] or not
 // summing to 1, ranges that do not follow each other from shard 0.
 SplitSpec read_split_spec(ConfigReader split);
+// The `robot:` section's keys for how the robot image is made: primitive_segments (>= 3, else
+// Error naming the section) and render_at_crop_resolution, into *segments / *at_crop (their
+// values on entry are the defaults). Shared by the dataset config and the BigHand import config.
+void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop);
 // The shard ranges for num_shards shards: fractions give round(f_train n) train shards, then
 // round(f_val n) val shards, the rest test, in shard order; ranges must end at num_shards.
 void resolve_split(const SplitSpec& spec, int64_t num_shards, ShardRange ranges[3]);

@@ -112,6 +112,35 @@ TEST(BigHandImport, ImportsRenderedFramesWithTheSameCropAndRetargeting) {
   }
 }
 
+TEST(BigHandImport, RobotRenderKeysAreReadCheckedAndUsed) {
+  const std::string mapping = std::string(TT_SOURCE_DIR) + "/configs/robots/shadow_e_right.yaml";
+  auto text = [&](const std::string& robot_keys) {
+    return "frames_per_shard: 10\nsplit: {fractions: {train: 1}}\nrobot: {mapping: " + mapping + robot_keys + "}\n";
+  };
+  const BigHandImportConfig defaults = parse_bighand_import_config(text(""), "import.yaml", ".");
+  EXPECT_EQ(defaults.robot_primitive_segments, 8);  // the dataset config's defaults
+  EXPECT_TRUE(defaults.robot_render_at_crop_resolution);
+  const BigHandImportConfig set = parse_bighand_import_config(
+      text(", primitive_segments: 3, render_at_crop_resolution: false"), "import.yaml", ".");
+  EXPECT_EQ(set.robot_primitive_segments, 3);
+  EXPECT_FALSE(set.robot_render_at_crop_resolution);
+  const std::string msg =
+      error_of([&] { parse_bighand_import_config(text(", primitive_segments: 2"), "import.yaml", "."); });
+  EXPECT_NE(msg.find("import.yaml"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("primitive_segments = 2"), std::string::npos) << msg;
+
+  // The keys reach the renderer: triangular fingers give another robot image than octagonal ones.
+  const std::string dir = testing::fresh_test_dir("bighand_render_keys");
+  const testing::BigHandLayout layout = testing::make_bighand_layout(dir, 1);
+  auto first_pair = [&](const BigHandImportConfig& config, const std::string& out) {
+    import_bighand(config, layout.labels, layout.depth_dir, out, quiet({0, 1}, 1));
+    return ShardReader(shard_file_path(out, "train", 0)).read(0);
+  };
+  const Pair a = first_pair(defaults, dir + "/out_default"), b = first_pair(set, dir + "/out_set");
+  EXPECT_EQ(cv::countNonZero(a.human_crop != b.human_crop), 0);
+  EXPECT_GT(cv::countNonZero(a.robot_crop != b.robot_crop), 20);
+}
+
 TEST(BigHandImport, MissingDepthImageIsAnErrorNamingIt) {
   const std::string dir = testing::fresh_test_dir("bighand_missing");
   const testing::BigHandLayout layout = testing::make_bighand_layout(dir, 1);
