@@ -277,7 +277,7 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
   const uint32_t labels_crc = crc32_update(
       0, reinterpret_cast<const uint8_t*>(labels_text.data()), labels_text.size());
   char source[160];
-  std::snprintf(source, sizeof(source), "\n# import: labels %s, %zu frames, crc32 0x%08x\n",
+  std::snprintf(source, sizeof(source), "\n# import: labels %s, %zu frames, crc32 0x%08x",
                 fs::path(labels_path).filename().string().c_str(), shared->frames.size(),
                 labels_crc);
 
@@ -293,7 +293,9 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
     return std::min(per_shard, frames - k * per_shard);
   };
   shard_plan.origin = pair_origin_name(PairOrigin::kRecording);
-  shard_plan.generator_config = config.yaml_text + source;
+  shard_plan.generator_config =
+      config.yaml_text + source + input_files_record(config.mapping_path, config.robot_model, config.human_mesh_path);
+  shard_plan.legacy_generator_config = config.yaml_text + source + "\n";
   shard_plan.write.deflate_level = config.deflate_level;
   RunOptions run_options = options;
   run_options.label = "import";

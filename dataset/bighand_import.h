@@ -30,7 +30,8 @@
 //   retarget: {...}  human_crop: {...}  robot_crop: {...}      # as in dataset_config.h
 // The text stored in every shard (generator_config) is the config followed by a comment line
 // naming the label file, its frame count and its CRC-32, so a rerun over a changed label file
-// does not mistake old shards for its own.
+// does not mistake old shards for its own, then the lines of input_files_record (dataset_config.h:
+// the mapping, a URDF, a human mesh).
 #pragma once
 
 #include <cstdint>

@@ -1,10 +1,12 @@
 #include "dataset/dataset_config.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
+#include "dataset/shard_format.h"
 #include "render/error.h"
 #include "render/render_config.h"
 
@@ -26,6 +28,25 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
 }
 
 }  // namespace
+
+std::string input_files_record(const std::string& mapping_path, const std::string& robot_model,
+                               const std::string& human_mesh_path) {
+  std::string record;
+  auto add = [&record](const char* what, const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(str(what, " '", path, "': cannot open the file (does it exist?)"));
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const uint32_t crc = crc32_update(0, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+    char crc_text[16];
+    std::snprintf(crc_text, sizeof crc_text, "0x%08x", crc);
+    record += str("\n# input: ", what, " ", fs::path(path).filename().string(), ", ", bytes.size(), " bytes, crc32 ",
+                  crc_text);
+  };
+  add("mapping", mapping_path);
+  if (robot_model.rfind("builtin:", 0) != 0) add("robot", robot_model);
+  if (!human_mesh_path.empty()) add("human mesh", human_mesh_path);
+  return record + "\n";
+}
 
 void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop) {
   *segments = robot.get<int>("primitive_segments", *segments);

@@ -44,7 +44,7 @@ namespace transteleop {
 inline constexpr const char* kSplitNames[3] = {"train", "val", "test"};
 
 struct DatasetConfig {
-  std::string yaml_text;  // the file's text, stored in every shard (generator_config)
+  std::string yaml_text;  // the file's text, stored in every shard (generator_config, + input_files_record)
   std::string origin;     // the file name (for messages)
   std::string base_dir;   // where relative paths start
 
@@ -99,6 +99,16 @@ SplitSpec read_split_spec(ConfigReader split);
 // Error naming the section) and render_at_crop_resolution, into *segments / *at_crop (their
 // values on entry are the defaults). Shared by the dataset config and the BigHand import config.
 void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop);
+
+// What every shard records after its config text: one comment line per input file the config
+// names whose content shapes the pairs (the hand mapping; the robot's URDF when the model is a
+// file, not builtin:; the human mesh when one is set), with its name, size and CRC-32, e.g.
+//   # input: mapping shadow_e_right.yaml, 2301 bytes, crc32 0x1c2d3e4f
+// so that a rerun after one of them changed does not take the old shards for its own
+// (shard_runner.h refuses to mix them) and a shard says what it was made from. Error naming the
+// file when one cannot be read.
+std::string input_files_record(const std::string& mapping_path, const std::string& robot_model,
+                               const std::string& human_mesh_path);
 // The shard ranges for num_shards shards: fractions give round(f_train n) train shards, then
 // round(f_val n) val shards, the rest test, in shard order; ranges must end at num_shards.
 void resolve_split(const SplitSpec& spec, int64_t num_shards, ShardRange ranges[3]);

@@ -184,7 +184,9 @@ ShardPlan synthetic_shard_plan(const DatasetConfig& config) {
   const int64_t capacity = config.samples_per_shard;
   plan.capacity = [capacity](int64_t) { return capacity; };
   plan.origin = pair_origin_name(PairOrigin::kSynthetic);
-  plan.generator_config = config.yaml_text;
+  plan.generator_config =
+      config.yaml_text + input_files_record(config.mapping_path, config.robot_model, config.human_mesh_path);
+  plan.legacy_generator_config = config.yaml_text;
   plan.write.deflate_level = config.deflate_level;
   return plan;
 }

@@ -138,9 +138,13 @@ RunReport run_shards(const ShardPlan& plan, const PairMakerFactory& make_maker,
   RunReport report;
   FILE* log = options.log;
 
+  // What the shards written now store: the plan's config, or its legacy form when the directory
+  // already holds complete shards of that form (so the directory stays of one config).
+  std::string stored_config = plan.generator_config;
+  bool seen_current = false, seen_legacy = false;
   auto shard_info = [&](int64_t k) {
     ShardInfo info;
-    info.generator_config = plan.generator_config;
+    info.generator_config = stored_config;
     info.source_revision = plan.source_revision;
     info.shard_index = k;
     info.num_shards = plan.num_shards;
@@ -162,9 +166,16 @@ RunReport run_shards(const ShardPlan& plan, const PairMakerFactory& make_maker,
     if (fs::exists(path)) {
       std::string why;
       const std::optional<ShardInfo> info = read_shard_info(path, &why);
-      if (info && info->complete && info->generator_config != plan.generator_config)
+      const bool current = info && info->generator_config == plan.generator_config;
+      const bool legacy = info && !current && !plan.legacy_generator_config.empty() &&
+                          info->generator_config == plan.legacy_generator_config;
+      if (info && info->complete && !current && !legacy)
         throw Error(str("shard '", path, "' was made with another generator config; write this "
                         "config to another --out directory, or delete that shard to remake it"));
+      if (info && info->complete) {
+        seen_current = seen_current || current;
+        seen_legacy = seen_legacy || legacy;
+      }
       if (info && info->complete && info->shard_index == k && info->capacity == plan.capacity(k) &&
           info->count <= info->capacity) {
         ++report.shards_skipped;
@@ -176,6 +187,15 @@ RunReport run_shards(const ShardPlan& plan, const PairMakerFactory& make_maker,
                      info ? "its attributes disagree" : why.c_str());
     }
     todo.push_back(k);
+  }
+  if (seen_legacy) {
+    if (seen_current)
+      throw Error(str("'", out_dir, "' holds complete shards of this config written both before and after "
+                      "shards recorded their input files; delete the older ones to remake them"));
+    stored_config = plan.legacy_generator_config;
+    if (log != nullptr && !todo.empty())
+      std::fprintf(log, "the complete shards here predate the input-file record of the config; the new "
+                        "ones are written in the same form\n");
   }
 
   // 2. The flattened slots: shard todo[s] owns slots [slot_begin[s], slot_begin[s + 1]).

@@ -61,6 +61,10 @@ struct ShardPlan {
   std::function<int64_t(int64_t)> capacity;      // slots of shard k
   std::string origin;                            // pair_origin_name()
   std::string generator_config;                  // YAML text, stored in every shard
+  // A complete shard whose stored config is this one also counts as made by this plan: the
+  // form shards had before the input files were recorded (dataset_config.h input_files_record),
+  // so reruns over older output still skip its finished shards. Empty: none.
+  std::string legacy_generator_config;
   std::string source_revision = build_source_revision();
   ShardWriteOptions write;
 };

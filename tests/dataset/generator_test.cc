@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "dataset/shard_reader.h"
@@ -166,6 +167,32 @@ TEST(ShardRunner, ShardsOfAnotherConfigAreNotOverwritten) {
   }
 }
 
+// Output written before the config text recorded the input files (the legacy form) is still
+// this config's: its complete shards are kept and the rest are written in the same form, so the
+// directory stays of one config; a directory holding both forms is an error.
+TEST(ShardRunner, ShardsOfTheLegacyConfigFormAreKeptAndMatched) {
+  const std::string dir = testing::fresh_test_dir("runner_legacy_config");
+  std::atomic<int> calls{0};
+  auto factory = [&] { return std::make_unique<TestMaker>(&calls); };
+  run_shards(test_plan("seed: 1\n"), factory, dir, quiet({0, 1}, 1));  // written by an older build
+  ShardPlan now = test_plan("seed: 1\n# input: mapping m.yaml, 9 bytes, crc32 0x00000001\n");
+  now.legacy_generator_config = "seed: 1\n";
+  const RunReport report = run_shards(now, factory, dir, quiet({0, 2}, 1));
+  EXPECT_EQ(report.shards_skipped, 1);
+  EXPECT_EQ(report.shards_written, 1);
+  EXPECT_EQ(ShardReader(shard_file_path(dir, "train", 1)).info().generator_config, "seed: 1\n");
+
+  const std::string mixed = testing::fresh_test_dir("runner_mixed_config");
+  run_shards(test_plan("seed: 1\n"), factory, mixed, quiet({0, 1}, 1));
+  run_shards(test_plan(now.generator_config), factory, mixed, quiet({1, 2}, 1));
+  try {
+    run_shards(now, factory, mixed, quiet({0, 3}, 1));
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("both before and after"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ShardRunner, MakerErrorStopsTheRunAndLeavesNoShardAtAFinalName) {
   const std::string dir = testing::fresh_test_dir("runner_error");
   std::atomic<int> calls{0};
@@ -243,6 +270,34 @@ TEST(Generator, ShardBytesAreTheSameForOneAndTwoThreads) {
   run_shards(synthetic_shard_plan(config), factory, alone, quiet({1, 2}, 2));
   EXPECT_TRUE(testing::read_bytes(shard_file_path(alone, "val", 1)) ==
               testing::read_bytes(shard_file_path(one, "val", 1)));
+}
+
+// The shards record the mapping file's content (CRC-32), not only its path: after an edit of
+// the mapping, the plan's config differs, so a rerun into the same directory refuses the old
+// shards (ShardRunner.ShardsOfAnotherConfigAreNotOverwritten) instead of keeping them.
+TEST(Generator, ShardConfigRecordsTheMappingFilesContent) {
+  const std::string dir = testing::fresh_test_dir("generator_mapping_record");
+  const std::string mapping = dir + "/hand.yaml";
+  std::filesystem::copy_file(std::string(TT_SOURCE_DIR) + "/configs/robots/shadow_e_right.yaml", mapping);
+  const std::string text = "seed: 5\nnum_shards: 1\nsamples_per_shard: 2\nsplit: {fractions: {train: 1}}\n"
+                           "robot: {mapping: hand.yaml}\n";
+  const std::string before = synthetic_shard_plan(parse_dataset_config(text, "d.yaml", dir)).generator_config;
+  EXPECT_EQ(before.rfind(text, 0), 0u) << "the config text comes first";
+  EXPECT_NE(before.find("\n# input: mapping hand.yaml, "), std::string::npos) << before;
+  EXPECT_EQ(before.find("# input: robot"), std::string::npos) << "builtin: models have no file";
+  std::ofstream(mapping, std::ios::app) << "# an edit\n";
+  const std::string after = synthetic_shard_plan(parse_dataset_config(text, "d.yaml", dir)).generator_config;
+  EXPECT_NE(after, before);
+  std::filesystem::remove(mapping);
+  const std::string msg = [&] {
+    try {
+      synthetic_shard_plan(parse_dataset_config(text, "d.yaml", dir));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(msg.find("hand.yaml"), std::string::npos) << msg;
 }
 
 TEST(Generator, PairsAreConsistent) {
