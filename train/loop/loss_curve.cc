@@ -73,6 +73,12 @@ void draw_panel(cv::Mat3b& img, const CurvePanel& panel) {
     put_centred(img, integer_x ? std::to_string(std::llround(x)) : tick_text(x), px(x), y1 + 18, 0.4);
   }
   put_centred(img, panel.x_label, (x0 + x1) / 2, y1 + 40, 0.45);
+  int legend_width = 0;  // the legend sits right-aligned inside the box, however long its names
+  for (const CurveSeries& s : panel.series) {
+    int baseline = 0;
+    legend_width = std::max(legend_width, cv::getTextSize(s.name, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &baseline).width);
+  }
+  const int legend_x = std::max(x0 + 10, x1 - 10 - legend_width);
   for (size_t k = 0; k < panel.series.size(); ++k) {
     const CurveSeries& s = panel.series[k];
     const cv::Scalar colour = kColours[k % std::size(kColours)];
@@ -89,7 +95,7 @@ void draw_panel(cv::Mat3b& img, const CurvePanel& panel) {
       prev = p;
       have = true;
     }
-    cv::putText(img, s.name, {x1 - 200, y0 + 18 + 18 * int(k)}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+    cv::putText(img, s.name, {legend_x, y0 + 18 + 18 * int(k)}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
                 colour, 1, cv::LINE_AA);
   }
 }
