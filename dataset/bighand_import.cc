@@ -32,16 +32,10 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
   return (fs::path(base_dir) / path).lexically_normal().string();
 }
 
-std::string read_text(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(str(what, " '", path, "': cannot open the file (does it exist?)"));
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 }  // namespace
 
 std::vector<BigHandFrame> read_bighand_labels(const std::string& path) {
-  std::istringstream in(read_text(path, "label file"));
+  std::istringstream in(read_text_file(path, "label file"));
   std::vector<BigHandFrame> frames;
   std::string line;
   int line_number = 0;
@@ -144,7 +138,7 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
 
 BigHandImportConfig load_bighand_import_config(const std::string& path) {
   const std::string base = fs::path(path).parent_path().string();
-  return parse_bighand_import_config(read_text(path, "config"), path, base.empty() ? "." : base);
+  return parse_bighand_import_config(read_text_file(path, "config"), path, base.empty() ? "." : base);
 }
 
 BigHandImportPlan plan_bighand_import(const BigHandImportConfig& config,
@@ -273,7 +267,7 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
   }
 
   // What the shards record as their config: the import config and the label file it was run on.
-  const std::string labels_text = read_text(labels_path, "label file");
+  const std::string labels_text = read_text_file(labels_path, "label file");
   const uint32_t labels_crc = crc32_update(
       0, reinterpret_cast<const uint8_t*>(labels_text.data()), labels_text.size());
   char source[160];

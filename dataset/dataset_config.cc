@@ -33,9 +33,7 @@ std::string input_files_record(const std::string& mapping_path, const std::strin
                                const std::string& human_mesh_path) {
   std::string record;
   auto add = [&record](const char* what, const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(str(what, " '", path, "': cannot open the file (does it exist?)"));
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string bytes = read_text_file(path, what);
     const uint32_t crc = crc32_update(0, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
     char crc_text[16];
     std::snprintf(crc_text, sizeof crc_text, "0x%08x", crc);
@@ -174,9 +172,7 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
 }
 
 DatasetConfig load_dataset_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(str("config '", path, "': cannot open the file (does it exist?)"));
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = read_text_file(path, "config");
   const std::string base = fs::path(path).parent_path().string();
   return parse_dataset_config(text, path, base.empty() ? "." : base);
 }

@@ -1,6 +1,7 @@
 #include "render/config_reader.h"
 
 #include <fstream>
+#include <iterator>
 
 #include "render/text_match.h"
 
@@ -9,12 +10,13 @@ namespace transteleop {
 ConfigReader::ConfigReader(YAML::Node node, std::string origin, std::string path)
     : node_(std::move(node)), origin_(std::move(origin)), path_(std::move(path)) {}
 
-ConfigReader ConfigReader::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(str("config '", path, "': cannot open the file (does it exist?)"));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return parse(text, path);
+std::string read_text_file(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(str(what, " '", path, "': cannot open the file (does it exist?)"));
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
+
+ConfigReader ConfigReader::load(const std::string& path) { return parse(read_text_file(path, "config"), path); }
 
 ConfigReader ConfigReader::parse(const std::string& yaml_text, const std::string& origin) {
   YAML::Node root;

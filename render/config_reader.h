@@ -18,6 +18,10 @@
 
 namespace transteleop {
 
+// The whole file at `path` (bytes as they are); Error "<what> '<path>': cannot open the file"
+// when it cannot be opened.
+std::string read_text_file(const std::string& path, const char* what);
+
 class ConfigReader {
  public:
   // Parses `path`; a missing file or a YAML syntax error throws Error naming the file (and line).
