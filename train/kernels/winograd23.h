@@ -27,8 +27,8 @@ struct Winograd23Geometry {
 
 // U (16, O, C) from W (O, C, 3, 3), output channels [o0, o1) (split the call across threads).
 // The forward multiplies by U_xi^T as a transposed-B product, which oneDNN's sgemm runs as fast
-// as the plain one on these shapes (65-82 GFLOP/s, one thread; a transposed A is the slow case,
-// 43-57), so no transposed copy is kept.
+// as the plain one on these shapes (one thread: 71-82 GFLOP/s, plain 57-80; a transposed A is
+// the slow case, 43-57), so no transposed copy is kept.
 void winograd23_transform_weights(const Winograd23Geometry& g, const float* W, float* U, int o0, int o1);
 
 // y (n, O, OH, OW) = conv(x (n, C, H, W)) without bias, overwritten. U as transformed above.
