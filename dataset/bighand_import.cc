@@ -27,11 +27,6 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-std::string resolve(const std::string& base_dir, const std::string& path) {
-  if (path.empty() || fs::path(path).is_absolute() || path.rfind("builtin:", 0) == 0) return path;
-  return (fs::path(base_dir) / path).lexically_normal().string();
-}
-
 }  // namespace
 
 std::vector<BigHandFrame> read_bighand_labels(const std::string& path) {
@@ -115,15 +110,15 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
   validate_intrinsics(k, camera.where());
 
   ConfigReader robot = root.section("robot");
-  config.robot_model = resolve(base_dir, robot.get<std::string>("model", config.robot_model));
+  config.robot_model = resolve_config_path(base_dir, robot.get<std::string>("model", config.robot_model));
   for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
-    config.package_paths.push_back(resolve(base_dir, p));
-  config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
+    config.package_paths.push_back(resolve_config_path(base_dir, p));
+  config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
   read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
   robot.finish();
   ConfigReader human = root.section("human");
-  config.human_mesh_path = resolve(base_dir, human.get<std::string>("mesh", ""));
+  config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));
   human.finish();
   config.retarget = read_retarget_options(root.section("retarget"));
   config.human_crop = read_hand_crop_options(root.section("human_crop"));

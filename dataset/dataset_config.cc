@@ -20,14 +20,10 @@ const char* DatasetConfig::split_of(int64_t shard) const {
   TT_CHECK(false, "shard ", shard, " is outside [0, ", num_shards, ")");
 }
 
-namespace {
-
-std::string resolve(const std::string& base_dir, const std::string& path) {
+std::string resolve_config_path(const std::string& base_dir, const std::string& path) {
   if (path.empty() || fs::path(path).is_absolute() || path.rfind("builtin:", 0) == 0) return path;
   return (fs::path(base_dir) / path).lexically_normal().string();
 }
-
-}  // namespace
 
 std::string input_files_record(const std::string& mapping_path, const std::string& robot_model,
                                const std::string& human_mesh_path) {
@@ -143,16 +139,16 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
     throw Error(str(root.where(), ": deflate_level = ", config.deflate_level, ", expected 0..9"));
 
   ConfigReader robot = root.section("robot");
-  config.robot_model = resolve(base_dir, robot.get<std::string>("model", config.robot_model));
+  config.robot_model = resolve_config_path(base_dir, robot.get<std::string>("model", config.robot_model));
   for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
-    config.package_paths.push_back(resolve(base_dir, p));
-  config.mapping_path = resolve(base_dir, robot.require<std::string>("mapping"));
+    config.package_paths.push_back(resolve_config_path(base_dir, p));
+  config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
   read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
   robot.finish();
 
   ConfigReader human = root.section("human");
-  config.human_mesh_path = resolve(base_dir, human.get<std::string>("mesh", ""));
+  config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));
   config.human_cull_back_faces = human.get<bool>("cull_back_faces", config.human_cull_back_faces);
   human.finish();
 

@@ -100,6 +100,10 @@ SplitSpec read_split_spec(ConfigReader split);
 // values on entry are the defaults). Shared by the dataset config and the BigHand import config.
 void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop);
 
+// A path from a config file, relative to the file's folder base_dir; absolute paths, "" and
+// builtin:... specs stay as they are.
+std::string resolve_config_path(const std::string& base_dir, const std::string& path);
+
 // What every shard records after its config text: one comment line per input file the config
 // names whose content shapes the pairs (the hand mapping; the robot's URDF when the model is a
 // file, not builtin:; the human mesh when one is set), with its name, size and CRC-32, e.g.
