@@ -115,7 +115,7 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
     config.package_paths.push_back(resolve_config_path(base_dir, p));
   config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
-  read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
+  read_robot_render_keys(robot, &config.robot_render);
   robot.finish();
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));
@@ -247,11 +247,8 @@ RunReport import_bighand(const BigHandImportConfig& config, const std::string& l
   shared->config = config;
   shared->depth_dir = depth_dir;
   shared->frames = std::move(plan.frames);
-  RobotRenderOptions render;
-  render.primitive_segments = config.robot_primitive_segments;
-  render.at_crop_resolution = config.robot_render_at_crop_resolution;
-  shared->robot = load_robot_pair_models(config.robot_model, config.package_paths,
-                                         config.mapping_path, config.retarget, config.robot_crop, render);
+  shared->robot = load_robot_pair_models(config.robot_model, config.package_paths, config.mapping_path,
+                                         config.retarget, config.robot_crop, config.robot_render);
   validate_hand_crop(config.human_crop);
   const HandSide side = shared->robot->mapping.human_side;
   const HumanHandModel human = HumanHandModel::load(

@@ -65,9 +65,8 @@ struct BigHandImportConfig {
   std::string robot_model = "builtin:shadow_e_right";
   std::vector<std::string> package_paths;
   std::string mapping_path;
-  bool robot_cull_back_faces = true;  // these three as in dataset_config.h
-  int robot_primitive_segments = 8;
-  bool robot_render_at_crop_resolution = true;
+  bool robot_cull_back_faces = true;  // these two as in dataset_config.h
+  RobotRenderOptions robot_render;
   std::string human_mesh_path;
   RetargetOptions retarget;
   HandCropOptions human_crop;

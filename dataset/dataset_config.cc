@@ -42,12 +42,12 @@ std::string input_files_record(const std::string& mapping_path, const std::strin
   return record + "\n";
 }
 
-void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop) {
-  *segments = robot.get<int>("primitive_segments", *segments);
-  if (*segments < 3)
-    throw Error(str(robot.where(), ": primitive_segments = ", *segments,
+void read_robot_render_keys(ConfigReader& robot, RobotRenderOptions* render) {
+  render->primitive_segments = robot.get<int>("primitive_segments", render->primitive_segments);
+  if (render->primitive_segments < 3)
+    throw Error(str(robot.where(), ": primitive_segments = ", render->primitive_segments,
                     ", expected >= 3 (segments around a cylinder or sphere)"));
-  *at_crop = robot.get<bool>("render_at_crop_resolution", *at_crop);
+  render->at_crop_resolution = robot.get<bool>("render_at_crop_resolution", render->at_crop_resolution);
 }
 
 SplitSpec read_split_spec(ConfigReader split) {
@@ -144,7 +144,7 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
     config.package_paths.push_back(resolve_config_path(base_dir, p));
   config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
   config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
-  read_robot_render_keys(robot, &config.robot_primitive_segments, &config.robot_render_at_crop_resolution);
+  read_robot_render_keys(robot, &config.robot_render);
   robot.finish();
 
   ConfigReader human = root.section("human");

@@ -34,6 +34,7 @@
 
 #include "dataset/pose_sampler.h"
 #include "dataset/retargeter.h"
+#include "dataset/robot_view.h"
 #include "dataset/shard_runner.h"
 #include "render/config_reader.h"
 #include "render/hand_crop.h"
@@ -63,8 +64,7 @@ struct DatasetConfig {
   bool robot_cull_back_faces = true;
   // Tessellation of the robot's primitives and whether the robot is rendered at crop resolution
   // (dataset/robot_view.h RobotRenderOptions: what each does to the image).
-  int robot_primitive_segments = 8;
-  bool robot_render_at_crop_resolution = true;
+  RobotRenderOptions robot_render;  // primitive_segments, render_at_crop_resolution
   std::string human_mesh_path;             // resolved; "" = default for the mapping's side
   // The human renderer skips back faces too. The WebXR hand is open at the wrist, so this is only
   // the same image when the forearm camera cannot look into the opening: true for the sampler's
@@ -96,9 +96,9 @@ struct SplitSpec {
 // summing to 1, ranges that do not follow each other from shard 0.
 SplitSpec read_split_spec(ConfigReader split);
 // The `robot:` section's keys for how the robot image is made: primitive_segments (>= 3, else
-// Error naming the section) and render_at_crop_resolution, into *segments / *at_crop (their
-// values on entry are the defaults). Shared by the dataset config and the BigHand import config.
-void read_robot_render_keys(ConfigReader& robot, int* segments, bool* at_crop);
+// Error naming the section) and render_at_crop_resolution, into *render (its values on entry
+// are the defaults). Shared by the dataset config and the BigHand import config.
+void read_robot_render_keys(ConfigReader& robot, RobotRenderOptions* render);
 
 // A path from a config file, relative to the file's folder base_dir; absolute paths, "" and
 // builtin:... specs stay as they are.

@@ -57,12 +57,9 @@ cv::Rect human_window(const Camera& camera, const TriangleMesh& mesh, double min
 std::shared_ptr<const GeneratorModels> load_generator_models(const DatasetConfig& config) {
   auto models = std::make_shared<GeneratorModels>();
   models->config = config;
-  RobotRenderOptions render;
-  render.primitive_segments = config.robot_primitive_segments;
-  render.at_crop_resolution = config.robot_render_at_crop_resolution;
   models->robot = load_robot_pair_models(config.robot_model, config.package_paths,
                                          config.mapping_path, config.retarget, config.robot_crop,
-                                         render);
+                                         config.robot_render);
   const HandSide side = models->robot->mapping.human_side;
   const std::string mesh =
       config.human_mesh_path.empty() ? default_human_hand_path(side) : config.human_mesh_path;

@@ -118,12 +118,12 @@ TEST(BigHandImport, RobotRenderKeysAreReadCheckedAndUsed) {
     return "frames_per_shard: 10\nsplit: {fractions: {train: 1}}\nrobot: {mapping: " + mapping + robot_keys + "}\n";
   };
   const BigHandImportConfig defaults = parse_bighand_import_config(text(""), "import.yaml", ".");
-  EXPECT_EQ(defaults.robot_primitive_segments, 8);  // the dataset config's defaults
-  EXPECT_TRUE(defaults.robot_render_at_crop_resolution);
+  EXPECT_EQ(defaults.robot_render.primitive_segments, 8);  // the dataset config's defaults
+  EXPECT_TRUE(defaults.robot_render.at_crop_resolution);
   const BigHandImportConfig set = parse_bighand_import_config(
       text(", primitive_segments: 3, render_at_crop_resolution: false"), "import.yaml", ".");
-  EXPECT_EQ(set.robot_primitive_segments, 3);
-  EXPECT_FALSE(set.robot_render_at_crop_resolution);
+  EXPECT_EQ(set.robot_render.primitive_segments, 3);
+  EXPECT_FALSE(set.robot_render.at_crop_resolution);
   const std::string msg =
       error_of([&] { parse_bighand_import_config(text(", primitive_segments: 2"), "import.yaml", "."); });
   EXPECT_NE(msg.find("import.yaml"), std::string::npos) << msg;
