@@ -2,7 +2,10 @@
 // downsampling convs, the decoder's deconvs), batch 32, forward + backward, with the backward on
 // oneDNN's primitives and on im2col + sgemm, measured side by side: the two run alternately,
 // layer by layer, so the machine's drift hits both alike. Prints per-layer medians and their
-// ratio, and which of the two ExecContext::ConvBackward::kAuto takes on this CPU.
+// ratio, and which of the two ExecContext::ConvBackward::kAuto takes on this CPU. Then the
+// residual blocks' conv (512 -> 512, 3x3 stride 1 on the padded 8x8 maps) on our Winograd
+// kernels with each output tile, F(2x2, 3x3) and F(3x3, 3x3), alternating the same way (CPUs
+// below AVX-512; oneDNN's own Winograd runs there otherwise).
 //
 //   bench_conv [--threads 1,2] [--rounds 12] [--batch 32]
 #include <algorithm>
@@ -15,6 +18,7 @@
 #include <vector>
 
 #include "train/kernels/conv_primitive.h"
+#include "train/kernels/winograd.h"
 #include "train/layers/conv2d.h"
 #include "train/layers/conv_transpose2d.h"
 #include "train/rng.h"
@@ -108,8 +112,32 @@ void bench(int threads, int rounds, int batch) {
     std::printf("%-7s %-13s %9.1f %14.1f %14.1f %7.2f  %s\n", l.transposed ? "deconv" : "conv", ch, f, b0, b1,
                 b1 / b0, conv_primitive_backward_preferred(s) ? "primitives" : "im2col");
   }
-  std::printf("all eight, forward + backward: backward on primitives %.1f ms, on im2col %.1f ms, ratio %.2f\n\n",
+  std::printf("all eight, forward + backward: backward on primitives %.1f ms, on im2col %.1f ms, ratio %.2f\n",
               total[0], total[1], total[1] / total[0]);
+
+  Conv2d res(512, 512, 3, 1, 0, false);
+  if (!conv2d_uses_our_winograd(ctx, res)) {
+    std::printf("residual conv: oneDNN's Winograd on this CPU, ours not used\n\n");
+    return;
+  }
+  for (int64_t i = 0; i < res.W.size(); ++i) res.W[i] = float(rng.normal(0, 0.02));
+  Tensor x({batch, 512, 8, 8}), y, dy, dx;
+  for (int64_t i = 0; i < x.size(); ++i) x[i] = float(rng.uniform(-1, 1));
+  Conv2d::Cache cache;
+  Times t[2];
+  for (int r = 0; r < rounds + 2; ++r)
+    for (int m = 0; m < 2; ++m) {
+      ctx.winograd_tile = 2 + m;
+      run_once(ctx, res, cache, x, &y, &dy, &dx, rng, &t[m], r >= 2);
+    }
+  std::printf("%-13s %-13s %9s %14s %7s\n", "residual conv", "tile", "forward", "backward", "f+b");
+  for (int m = 0; m < 2; ++m) {
+    const double f = median(t[m].forward) * 1e3, b = median(t[m].backward) * 1e3;
+    std::printf("%-13s %-13s %9.1f %14.1f %7.1f\n", "512->512 6x6", m ? "F(3x3, 3x3)" : "F(2x2, 3x3)", f, b, f + b);
+  }
+  const double f2 = median(t[0].forward) + median(t[0].backward), f3 = median(t[1].forward) + median(t[1].backward);
+  std::printf("F(3x3, 3x3) / F(2x2, 3x3), forward + backward: %.2f (auto takes F(%dx%d, 3x3))\n\n", f3 / f2,
+              winograd_tile_for(6, 6), winograd_tile_for(6, 6));
 }
 
 std::vector<int> int_list(const std::string& s) {

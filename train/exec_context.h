@@ -20,6 +20,9 @@ struct ExecContext {
   bool fast = true;      // float layers use the blocked-GEMM path; false = simple reference loops
   bool bf16 = false;     // fast path feeds bf16 inputs to the matrix products (fp32 accumulate)
   bool winograd = true;  // fp32 3x3 stride-1 convolutions (>= 16 channels) on Winograd kernels
+  // The output tile of our Winograd kernels (train/kernels/winograd.h): 0 = the one with the
+  // fewer products for the map (winograd_tile_for), 2 or 3 = forced (benchmarks and tests).
+  int winograd_tile = 0;
   // The backward passes of conv/deconv layers whose forward runs on oneDNN primitives: on the
   // primitives too, or on im2col + sgemm. kAuto takes conv_primitive_backward_preferred's choice
   // for this CPU; benchmarks and tests force one or the other.
@@ -37,9 +40,14 @@ struct ExecContext {
   // Scratch buffer `slot` of thread `thread`; contents are garbage between layer calls.
   static constexpr int kScratchSlots = 4;
   Tensor& scratch(int thread, int slot) { return scratch_[thread][slot]; }
+  // Whole-batch scratch buffer `slot`, which all threads of one layer call share (e.g. the
+  // Winograd path's transformed tiles); contents are garbage between layer calls.
+  static constexpr int kSharedSlots = 3;
+  Tensor& shared_scratch(int slot) { return shared_[slot]; }
 
  private:
   std::vector<std::array<Tensor, kScratchSlots>> scratch_;
+  std::array<Tensor, kSharedSlots> shared_;
 };
 
 }  // namespace transteleop

@@ -9,7 +9,7 @@
 #include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
 #include "train/kernels/image_group.h"
-#include "train/kernels/winograd23.h"
+#include "train/kernels/winograd.h"
 #include "train/layers/conv_primitive_layer.h"
 #include "train/layers/weight_grad_reduce.h"
 
@@ -310,59 +310,88 @@ void backward_fast(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const T
 }
 
 // fp32 3x3 stride-1 convs with >= 16 channels on both sides (the residual blocks) on our Winograd
-// F(2x2, 3x3) kernels when Winograd is asked for and oneDNN has none on this CPU (below AVX-512).
-bool use_winograd23(const ExecContext& ctx, const Conv2dT<float>& L) {
+// kernels when Winograd is asked for and oneDNN has none on this CPU (below AVX-512).
+bool use_our_winograd(const ExecContext& ctx, const Conv2dT<float>& L) {
   return ctx.winograd && !ctx.bf16 && L.kernel == 3 && L.stride == 1 && L.in_channels >= 16 &&
          L.out_channels >= 16 && !conv_winograd_available();
 }
 
-Winograd23Geometry winograd23_geometry(const Conv2dT<float>& L, const Shape& xs) {
-  Winograd23Geometry g;
+WinogradGeometry winograd_geometry(const ExecContext& ctx, const Conv2dT<float>& L, const Shape& xs) {
+  WinogradGeometry g;
   g.channels = xs[1], g.height = xs[2], g.width = xs[3], g.out_channels = L.out_channels, g.pad = L.padding;
+  g.m = ctx.winograd_tile ? ctx.winograd_tile : winograd_tile_for(g.out_height(), g.out_width());
   return g;
 }
 
-// Weights transformed once per forward (split over output channels), then the batch split over
-// the pool as everywhere else.
-void forward_winograd23(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
-                        Conv2dT<float>::Cache* c) {
-  const Winograd23Geometry g = winograd23_geometry(L, x.shape());
+// Phases over the pool (winograd.h): the weights transformed (split over output channels), the
+// input tiles (over images) into the shared V, the products (over coordinates) into the shared
+// M, the outputs (over images).
+void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
+                      Conv2dT<float>::Cache* c) {
+  const WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
+  const int n = x.dim(0), threads = ctx.pool->num_threads();
   if (int64_t(c->W_wino.size()) < g.weights_size()) c->W_wino.resize(g.weights_size());
+  c->W_wino_tile = g.m;
+  Tensor& V = ctx.shared_scratch(0);
+  Tensor& M = ctx.shared_scratch(1);
+  V.resize({int(winograd_v_size(g, n))});
+  M.resize({int(winograd_m_size(g, n))});
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
-    winograd23_transform_weights(g, L.W.data(), c->W_wino.data(), int(o0), int(o1));
+    winograd_transform_weights(g, L.W.data(), c->W_wino.data(), int(o0), int(o1));
+  });
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
+    winograd_input_transform(g, n, x.data(), V.data(), int(n0), int(n1));
+  });
+  ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
+    winograd_forward_products(g, n, V.data(), c->W_wino.data(), M.data(), threads, int(i0), int(i1));
+  });
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
+    winograd_output_transform(g, n, M.data(), y->data(), int(n0), int(n1));
   });
   const Shape& ys = y->shape();
-  const int64_t x_img = int64_t(g.channels) * g.height * g.width, hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
-  ctx.pool->parallel_for(x.dim(0), [&](int64_t n0, int64_t n1, int) {
-    winograd23_forward(g, int(n1 - n0), x.data() + n0 * x_img, c->W_wino.data(), y->data() + n0 * y_img);
-  });
-  add_bias(ctx, L, x.dim(0), hw, y->data());
+  add_bias(ctx, L, n, int64_t(ys[2]) * ys[3], y->data());
 }
 
-// Each thread's chunk writes its dU part and bias part (WeightGradReduce's buffers, sized for
-// dU); the dU parts are summed in thread order inside the final dU -> dW transform.
-void backward_winograd23(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
-                         const Conv2dT<float>::Cache& c, Tensor* dx) {
-  const Winograd23Geometry g = winograd23_geometry(L, x.shape());
-  WeightGradReduce reduce(ctx, g.weights_size(), L.has_bias ? L.out_channels : 0);
-  if (dx) dx->resize(x.shape());
-  const int64_t x_img = int64_t(g.channels) * g.height * g.width, hw = int64_t(dy.dim(2)) * dy.dim(3),
-                y_img = dy.dim(1) * hw;
-  ctx.pool->parallel_for(x.dim(0), [&](int64_t n0, int64_t n1, int t) {
-    reduce.beta_for(t);  // marks the part written (winograd23_backward overwrites it)
-    const float* dyc = dy.data() + n0 * y_img;
-    winograd23_backward(g, int(n1 - n0), x.data() + n0 * x_img, dyc, c.W_wino.data(), reduce.weight_part(t),
-                        dx ? dx->data() + n0 * x_img : nullptr);
-    if (float* db_t = reduce.bias_part(t))
-      for (int64_t n = 0; n < n1 - n0; ++n)
-        for (int o = 0; o < L.out_channels; ++o)
-          for (int64_t p = 0; p < hw; ++p) db_t[o] += dyc[n * y_img + o * hw + p];
+// The input tiles are recomputed rather than kept from the forward. The products see the whole
+// batch, so dU is one array: no per-thread parts to hold and sum.
+void backward_winograd(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
+                       const Conv2dT<float>::Cache& c, Tensor* dx) {
+  WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
+  TT_CHECK(c.W_wino_tile == 2 || c.W_wino_tile == 3, "conv backward on the Winograd path without its forward");
+  g.m = c.W_wino_tile;  // the forward's tile, whatever ctx.winograd_tile says now
+  const int n = x.dim(0), threads = ctx.pool->num_threads();
+  Tensor& V = ctx.shared_scratch(0);
+  Tensor& dM = ctx.shared_scratch(1);
+  Tensor& dU = ctx.shared_scratch(2);
+  V.resize({int(winograd_v_size(g, n))});
+  dM.resize({int(winograd_m_size(g, n))});
+  dU.resize({int(g.weights_size())});
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
+    winograd_input_transform(g, n, x.data(), V.data(), int(n0), int(n1));
+    winograd_output_adjoint(g, n, dy.data(), dM.data(), int(n0), int(n1));
   });
-  std::array<const float*, WeightGradReduce::kMaxThreads> parts{};
-  const int num_parts = reduce.weight_parts(parts.data());
-  if (L.has_bias) reduce.add_bias_into(&L.db);
+  ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
+    winograd_backward_products(g, n, V.data(), dM.data(), c.W_wino.data(), dU.data(), dx != nullptr, threads,
+                               int(i0), int(i1));
+  });
+  if (dx) {
+    dx->resize(x.shape());
+    ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
+      winograd_input_adjoint(g, n, V.data(), dx->data(), int(n0), int(n1));
+    });
+  }
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
-    winograd23_weight_grad(g, parts.data(), num_parts, L.dW.data(), int(o0), int(o1));
+    winograd_weight_grad(g, dU.data(), L.dW.data(), int(o0), int(o1));
+    if (!L.has_bias) return;
+    const int64_t hw = int64_t(dy.dim(2)) * dy.dim(3);
+    for (int64_t o = o0; o < o1; ++o) {
+      float sum = 0.f;
+      for (int img = 0; img < n; ++img) {
+        const float* d = dy.data() + (int64_t(img) * L.out_channels + o) * hw;
+        for (int64_t p = 0; p < hw; ++p) sum += d[p];
+      }
+      L.db[o] += sum;
+    }
   });
 }
 
@@ -372,9 +401,10 @@ template <typename T>
 void Conv2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c) const {
   y->resize(output_shape(x.shape()));
   c->x = &x;
+  c->W_wino_tile = 0;  // set again below if this forward takes the Winograd path
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
-      if (use_winograd23(ctx, *this)) return forward_winograd23(ctx, *this, x, y, c);
+      if (use_our_winograd(ctx, *this)) return forward_winograd(ctx, *this, x, y, c);
       const ConvPrimitiveShape s = primitive_shape(*this, x.shape(), y->shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads())) return forward_primitive(ctx, *this, s, x, y, c);
       if (use_direct(*this)) return forward_direct(ctx, *this, x, y);
@@ -390,7 +420,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
            " does not match the forward output");
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
-      if (use_winograd23(ctx, *this)) return backward_winograd23(ctx, *this, *c.x, dy, c, dx);
+      if (use_our_winograd(ctx, *this)) return backward_winograd(ctx, *this, *c.x, dy, c, dx);
       const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx);
       if (conv_primitive_usable(s, ctx.pool->num_threads()) && backward_on_primitives(ctx, s))
         return backward_primitive(ctx, *this, s, *c.x, dy, c, dx);
@@ -401,7 +431,7 @@ void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
   backward_reference(*this, *c.x, dy, dx);
 }
 
-bool conv2d_uses_winograd23(const ExecContext& ctx, const Conv2d& L) { return ctx.fast && use_winograd23(ctx, L); }
+bool conv2d_uses_our_winograd(const ExecContext& ctx, const Conv2d& L) { return ctx.fast && use_our_winograd(ctx, L); }
 
 template struct Conv2dT<float>;
 template struct Conv2dT<double>;

@@ -26,7 +26,8 @@ struct Conv2dT {
     const TensorT<T>* x = nullptr;  // the forward input, kept alive by the caller
     std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by forward on the bf16 GEMM path
     ConvPrimitiveWeights W_prim;   // W in the oneDNN primitives' layouts (primitive path)
-    std::vector<float> W_wino;     // W transformed for our Winograd F(2x2, 3x3) path
+    std::vector<float> W_wino;     // W transformed for our Winograd path, (P, O, C)
+    int W_wino_tile = 0;           // its output tile m (2 or 3), set by the forward
   };
 
   Shape output_shape(const Shape& x) const;
@@ -38,9 +39,9 @@ struct Conv2dT {
 
 using Conv2d = Conv2dT<float>;
 
-// Whether L's fast path runs on our Winograd F(2x2, 3x3) kernels (train/kernels/winograd23.h):
-// fp32 3x3 stride-1 convs with >= 16 channels on both sides, Winograd asked for, and no oneDNN
-// Winograd kernels on this CPU.
-bool conv2d_uses_winograd23(const ExecContext& ctx, const Conv2d& L);
+// Whether L's fast path runs on our Winograd F(2x2, 3x3) / F(3x3, 3x3) kernels
+// (train/kernels/winograd.h): fp32 3x3 stride-1 convs with >= 16 channels on both sides,
+// Winograd asked for, and no oneDNN Winograd kernels on this CPU.
+bool conv2d_uses_our_winograd(const ExecContext& ctx, const Conv2d& L);
 
 }  // namespace transteleop

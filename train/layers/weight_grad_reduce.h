@@ -45,14 +45,6 @@ class WeightGradReduce {
     if (db) add_bias_into(db);
   }
 
-  // For layers whose weight gradient is a transform of the summed parts (the Winograd path):
-  // the written weight parts in thread order into parts[]; returns their count.
-  int weight_parts(const float** parts) const {
-    int n = 0;
-    for (int t = 0; t < ctx_.pool->num_threads(); ++t)
-      if (written_[t]) parts[n++] = ctx_.scratch(t, 2).data();
-    return n;
-  }
   void add_bias_into(Tensor* db) {
     for (int t = 0; t < ctx_.pool->num_threads(); ++t) {
       const float* part = ctx_.scratch(t, 3).data();

@@ -8,6 +8,7 @@
 #include "tests/train/grad_check.h"
 #include "train/kernels/gemm.h"
 #include "train/kernels/im2col.h"
+#include "train/kernels/winograd.h"
 #include "train/layers/conv_primitive_layer.h"
 
 namespace transteleop {
@@ -172,20 +173,23 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
 }
 
 // The Winograd kernels (3x3, stride 1, fp32; the residual blocks' convs): oneDNN's where it has
-// them (AVX-512), else ours (train/kernels/winograd23.h), against the reference and the direct
-// kernels: random channel counts off the 16-channel blocking, padded and unpadded, odd maps, 2
-// and 3 threads. Winograd rounds differently from the direct sum, so it is held to 1e-5 of the
-// output scale and required to differ from the direct result.
+// them (AVX-512), else ours (train/kernels/winograd.h, both tile sizes), against the reference
+// and the direct kernels: random channel counts off the 16-channel blocking, padded and
+// unpadded, odd maps, 2 and 3 threads (so odd and even product item counts), and the residual
+// blocks' 8x8 -> 6x6 unpadded map. Winograd rounds differently from the direct sum, so it is held
+// to 1e-5 of the output scale and required to differ from the direct result.
 TEST(Conv2dTest, WinogradPathMatchesReference) {
   Rng rng(11);
-  int used = 0;
-  for (int trial = 0; trial < 8; ++trial) {
+  int used = 0, tiles[4] = {};
+  for (int trial = 0; trial < 12; ++trial) {
     ThreadPool pool(2 + trial % 2);
     ExecContext ref(&pool), wino(&pool), direct(&pool);
     ref.fast = false;
     direct.winograd = false;
-    const int cin = 16 * (1 + int(rng.index(3))), cout = 16 * (1 + int(rng.index(3))), p = int(rng.index(2));
-    const int h = 4 + int(rng.index(11)), w = 4 + int(rng.index(11)), n = 1 + int(rng.index(5));
+    const int cin = 16 * (1 + int(rng.index(3))), cout = 16 * (1 + int(rng.index(3)));
+    int p = int(rng.index(2));
+    int h = 4 + int(rng.index(11)), w = 4 + int(rng.index(11)), n = 1 + int(rng.index(5));
+    if (trial == 0) h = w = 8, p = 0;  // the residual blocks' map
     const bool bias = rng.bernoulli(0.5);
     Conv2d L(cin, cout, 3, 1, p, bias);
     L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
@@ -197,10 +201,11 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
     ps.n = n - n / pool.num_threads() * (pool.num_threads() - 1);  // the last chunk
     ps.in_channels = cin, ps.in_h = h, ps.in_w = w, ps.out_channels = cout, ps.out_h = ys[2];
     ps.out_w = ys[3], ps.kernel = 3, ps.stride = 1, ps.pad = p, ps.winograd = true;
-    const bool is_wino = conv_primitive_is_winograd(ps) || conv2d_uses_winograd23(wino, L);
-    EXPECT_NE(conv_primitive_is_winograd(ps) && conv2d_uses_winograd23(wino, L), true) << "one Winograd at most";
-    EXPECT_FALSE(conv2d_uses_winograd23(direct, L));
+    const bool is_wino = conv_primitive_is_winograd(ps) || conv2d_uses_our_winograd(wino, L);
+    EXPECT_NE(conv_primitive_is_winograd(ps) && conv2d_uses_our_winograd(wino, L), true) << "one Winograd at most";
+    EXPECT_FALSE(conv2d_uses_our_winograd(direct, L));
     used += is_wino;
+    if (conv2d_uses_our_winograd(wino, L)) ++tiles[winograd_tile_for(ys[2], ys[3])];
     ExecContext* ctxs[3] = {&ref, &wino, &direct};
     ConvRun r[3];
     for (int i = 0; i < 3; ++i) r[i] = run_conv(*ctxs[i], L, x, dy);
@@ -211,9 +216,23 @@ TEST(Conv2dTest, WinogradPathMatchesReference) {
       EXPECT_GT(testing::max_rel_diff(r[1].y, r[2].y), 0) << "Winograd really was used, trial " << trial;
     }
   }
-  EXPECT_GE(used, 6) << "most trials must take the Winograd kernels";
-  std::printf("note: oneDNN ISA %s: %s Winograd kernels checked\n", onednn_cpu_isa(),
-              conv_winograd_available() ? "oneDNN's" : "our F(2x2, 3x3)");
+  EXPECT_GE(used, 9) << "most trials must take the Winograd kernels";
+  if (!conv_winograd_available()) {
+    EXPECT_GE(tiles[2], 3) << "F(2x2, 3x3) trials";
+    EXPECT_GE(tiles[3], 3) << "F(3x3, 3x3) trials";
+  }
+  std::printf("note: oneDNN ISA %s: %s Winograd kernels checked (ours: %d trials F(2x2, 3x3), %d F(3x3, 3x3))\n",
+              onednn_cpu_isa(), conv_winograd_available() ? "oneDNN's" : "our", tiles[2], tiles[3]);
+}
+
+// The tile choice: F(3x3, 3x3) where it needs fewer products (the residual blocks' 6x6 maps),
+// F(2x2, 3x3) where the 3x3 tiles would mostly fall past the map.
+TEST(Conv2dTest, WinogradTileIsTheOneWithFewerProducts) {
+  EXPECT_EQ(winograd_tile_for(6, 6), 3);    // 4 tiles x 25 against 9 x 16
+  EXPECT_EQ(winograd_tile_for(4, 4), 2);    // 4 x 16 against 4 x 25
+  EXPECT_EQ(winograd_tile_for(12, 12), 3);  // 16 x 25 against 36 x 16
+  EXPECT_EQ(winograd_tile_for(2, 2), 2);    // 1 x 16 against 1 x 25
+  EXPECT_EQ(winograd_tile_for(3, 3), 3);    // 1 x 25 against 4 x 16
 }
 
 // A Winograd layer on a batch of at least twice the thread count runs as one whole-batch call on
