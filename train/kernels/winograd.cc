@@ -251,17 +251,17 @@ void output_rows(const WinogradGeometry& g, P* yt, P* outside, int img, int ty, 
     }
 }
 
-// rows[P]: tile t's rows in a transformed array (P, T, width).
+// rows[P]: tile t's rows in a transformed array (P, T, width), planes `plane` apart.
 template <int kP, typename P>
-void coordinate_rows(P* base, int64_t T, int64_t t, int width, P** rows) {
-  for (int xi = 0; xi < kP; ++xi) rows[xi] = base + (xi * T + t) * width;
+void coordinate_rows(P* base, int64_t plane, int64_t t, int width, P** rows) {
+  for (int xi = 0; xi < kP; ++xi) rows[xi] = base + xi * plane + t * width;
 }
 
 template <int m>
 void input_transform(const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int C = g.channels;
-  const int64_t T = n * g.tiles(), hw = int64_t(g.height) * g.width;
+  const int64_t hw = int64_t(g.height) * g.width;
   Buffers& buf = buffers();
   float* xt = grown(&buf.xt, (n1 - n0) * hw * C);
   const float* zero = grown(&buf.zero, C);  // (only ever zero: grown() value-initialises)
@@ -270,7 +270,7 @@ void input_transform(const WinogradGeometry& g, int n, const float* x, float* V,
     const float* in[kP];
     float* out[kP];
     patch_rows<m>(g, static_cast<const float*>(xt), zero, img, ty, tx, in);
-    coordinate_rows<kP>(V, T, t, C, out);
+    coordinate_rows<kP>(V, g.v_plane(n), t, C, out);
     map_rows<kA, kA, Maps<m>::template bt<8>, Maps<m>::template bt<1>, false>(in, out, C);
   });
 }
@@ -280,7 +280,7 @@ template <int m>
 void input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int C = g.channels;
-  const int64_t T = n * g.tiles(), hw = int64_t(g.height) * g.width;
+  const int64_t hw = int64_t(g.height) * g.width;
   Buffers& buf = buffers();
   float* dxt = grown(&buf.xt, (n1 - n0) * hw * C);
   float* sink = grown(&buf.sink, C);
@@ -288,7 +288,7 @@ void input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx,
   for_each_tile(g, n0, n1, [&](int img, int ty, int tx, int64_t t) {
     const float* in[kP];
     float* out[kP];
-    coordinate_rows<kP>(dV, T, t, C, in);
+    coordinate_rows<kP>(dV, g.v_plane(n), t, C, in);
     patch_rows<m>(g, dxt, sink, img, ty, tx, out);
     map_rows<kA, kA, Maps<m>::template b<8>, Maps<m>::template b<1>, true>(in, out, C);
   });
@@ -300,14 +300,14 @@ template <int m>
 void output_transform(const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int O = g.out_channels;
-  const int64_t T = n * g.tiles(), ohw = int64_t(g.out_height()) * g.out_width();
+  const int64_t ohw = int64_t(g.out_height()) * g.out_width();
   Buffers& buf = buffers();
   float* yt = grown(&buf.yt, (n1 - n0) * ohw * O);
   float* sink = grown(&buf.sink, O);
   for_each_tile(g, n0, n1, [&](int img, int ty, int tx, int64_t t) {
     const float* in[kP];
     float* out[m * m];
-    coordinate_rows<kP>(M, T, t, O, in);
+    coordinate_rows<kP>(M, g.m_plane(n), t, O, in);
     output_rows<m>(g, yt, sink, img, ty, tx, out);
     map_rows<kA, m, Maps<m>::template at<8>, Maps<m>::template at<1>, false>(in, out, O);
   });
@@ -319,7 +319,7 @@ template <int m>
 void output_adjoint(const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int O = g.out_channels;
-  const int64_t T = n * g.tiles(), ohw = int64_t(g.out_height()) * g.out_width();
+  const int64_t ohw = int64_t(g.out_height()) * g.out_width();
   Buffers& buf = buffers();
   float* dyt = grown(&buf.yt, (n1 - n0) * ohw * O);
   const float* zero = grown(&buf.zero, O);
@@ -328,42 +328,63 @@ void output_adjoint(const WinogradGeometry& g, int n, const float* dy, float* dM
     const float* in[m * m];
     float* out[kP];
     output_rows<m>(g, static_cast<const float*>(dyt), zero, img, ty, tx, in);
-    coordinate_rows<kP>(dM, T, t, O, out);
+    coordinate_rows<kP>(dM, g.m_plane(n), t, O, out);
     map_rows<m, kA, Maps<m>::template a<8>, Maps<m>::template a<1>, false>(in, out, O);
   });
 }
 
+// W and dW are (O, C, 3, 3): 8 channels' 3x3 kernels are 72 consecutive floats, transposed to
+// and from 9 rows of 8 lanes in registers (no transposed copy in memory).
+template <int m, int L>
+void transform_weights_lanes(const float* w, int64_t xi_stride, float* u) {  // w = W[o][c], u = U[0][o][c]
+  constexpr int kA = m + 2, kP = kA * kA;
+  Lanes<L> x[9], y[kP];
+  for (int j = 0; j < L; ++j)
+    for (int k = 0; k < 9; ++k) x[k][j] = w[j * 9 + k];
+  transform2d<3, kA, L, Maps<m>::template gm<L>>(x, y);
+  for (int xi = 0; xi < kP; ++xi)
+    for (int j = 0; j < L; ++j) u[xi * xi_stride + j] = y[xi][j];
+}
+
+// One output channel at a time, through a (P, C) buffer: its rows go to U one whole row (C
+// floats) at a time, which streams, where P rows of 8 lanes at once did not (3x slower for P = 25).
 template <int m>
 void transform_weights(const WinogradGeometry& g, const float* W, float* U, int o0, int o1) {
-  constexpr int kA = m + 2, kP = kA * kA;
+  constexpr int kP = (m + 2) * (m + 2);
   const int C = g.channels;
-  const int64_t xi_stride = int64_t(g.out_channels) * C;
-  float* wt = grown(&buffers().xt, 9 * int64_t(C));  // one output channel's W, (9, C)
+  float* rows = grown(&buffers().xt, kP * int64_t(C));
   for (int o = o0; o < o1; ++o) {
-    transpose(W + int64_t(o) * C * 9, C, 9, 9, wt, C);
-    const float* in[9];
-    float* out[kP];
-    for (int k = 0; k < 9; ++k) in[k] = wt + k * C;
-    for (int xi = 0; xi < kP; ++xi) out[xi] = U + xi * xi_stride + int64_t(o) * C;
-    map_rows<3, kA, Maps<m>::template gm<8>, Maps<m>::template gm<1>, false>(in, out, C);
+    const float* w = W + int64_t(o) * C * 9;
+    int c = 0;
+    for (; c + 8 <= C; c += 8) transform_weights_lanes<m, 8>(w + c * 9, C, rows + c);
+    for (; c < C; ++c) transform_weights_lanes<m, 1>(w + c * 9, C, rows + c);
+    for (int xi = 0; xi < kP; ++xi) std::copy_n(rows + xi * C, C, U + xi * g.u_plane() + int64_t(o) * C);
   }
 }
 
+template <int m, int L>
+void weight_grad_lanes(const float* du, int64_t xi_stride, float* dw) {  // du = dU[0][o][c], dw = dW[o][c]
+  constexpr int kA = m + 2, kP = kA * kA;
+  Lanes<L> x[kP], y[9];
+  for (int xi = 0; xi < kP; ++xi)
+    for (int j = 0; j < L; ++j) x[xi][j] = du[xi * xi_stride + j];
+  transform2d<kA, 3, L, Maps<m>::template gt<L>>(x, y);
+  for (int j = 0; j < L; ++j)
+    for (int k = 0; k < 9; ++k) dw[j * 9 + k] += y[k][j];
+}
+
+// Through a (P, C) buffer, as transform_weights.
 template <int m>
 void weight_grad(const WinogradGeometry& g, const float* dU, float* dW, int o0, int o1) {
-  constexpr int kA = m + 2, kP = kA * kA;
+  constexpr int kP = (m + 2) * (m + 2);
   const int C = g.channels;
-  const int64_t xi_stride = int64_t(g.out_channels) * C;
-  float* wt = grown(&buffers().xt, 9 * int64_t(C));  // one output channel's dW, (9, C)
+  float* rows = grown(&buffers().xt, kP * int64_t(C));
   for (int o = o0; o < o1; ++o) {
-    const float* in[kP];
-    float* out[9];
-    for (int xi = 0; xi < kP; ++xi) in[xi] = dU + xi * xi_stride + int64_t(o) * C;
-    for (int k = 0; k < 9; ++k) out[k] = wt + k * C;
-    map_rows<kA, 3, Maps<m>::template gt<8>, Maps<m>::template gt<1>, false>(in, out, C);
+    for (int xi = 0; xi < kP; ++xi) std::copy_n(dU + xi * g.u_plane() + int64_t(o) * C, C, rows + xi * C);
     float* dw = dW + int64_t(o) * C * 9;
-    for (int c = 0; c < C; ++c)
-      for (int k = 0; k < 9; ++k) dw[c * 9 + k] += wt[k * C + c];
+    int c = 0;
+    for (; c + 8 <= C; c += 8) weight_grad_lanes<m, 8>(rows + c, C, dw + c * 9);
+    for (; c < C; ++c) weight_grad_lanes<m, 1>(rows + c, C, dw + c * 9);
   }
 }
 
@@ -423,7 +444,7 @@ void winograd_forward_products(const WinogradGeometry& g, int n, const float* V,
     const int64_t c0 = int64_t(O) * j / S, c1 = int64_t(O) * (j + 1) / S;
     GemmArgs p;  // M_xi[:, c0:c1] (T, cols) = V_xi (T, C) U_xi[c0:c1, :]^T (C, cols)
     p.trans_b = true, p.m = T, p.n = c1 - c0, p.k = C, p.lda = C, p.ldb = C, p.ldc = O;
-    gemm_fast(p, V + xi * T * C, U + (xi * int64_t(O) + c0) * C, M + xi * T * O + c0);
+    gemm_fast(p, V + xi * g.v_plane(n), U + xi * g.u_plane() + c0 * C, M + xi * g.m_plane(n) + c0);
   }
 }
 
@@ -436,16 +457,16 @@ void winograd_backward_products(const WinogradGeometry& g, int n, float* V, cons
   for (int item = i0; item < i1; ++item) {
     const int xi = item / S, j = item % S;
     const int64_t c0 = int64_t(C) * j / S, c1 = int64_t(C) * (j + 1) / S;
-    float* Vxi = V + xi * T * C;
-    const float* dMxi = dM + xi * T * O;
+    float* Vxi = V + xi * g.v_plane(n);
+    const float* dMxi = dM + xi * g.m_plane(n);
     if (transposed != xi) transpose(dMxi, T, O, O, dMT, T), transposed = xi;
     GemmArgs w;  // dU_xi[:, c0:c1] (O, cols) = dM_xi^T (O, T) V_xi[:, c0:c1] (T, cols)
     w.m = O, w.n = c1 - c0, w.k = T, w.lda = T, w.ldb = C, w.ldc = C;
-    gemm_fast(w, dMT, Vxi + c0, dU + xi * int64_t(O) * C + c0);
+    gemm_fast(w, dMT, Vxi + c0, dU + xi * g.u_plane() + c0);
     if (!data) continue;
     GemmArgs d;  // dV_xi[:, c0:c1] (T, cols) = dM_xi (T, O) U_xi[:, c0:c1] (O, cols), over V's block
     d.m = T, d.n = c1 - c0, d.k = O, d.lda = O, d.ldb = C, d.ldc = C;
-    gemm_fast(d, dMxi, U + xi * int64_t(O) * C + c0, Vxi + c0);
+    gemm_fast(d, dMxi, U + xi * g.u_plane() + c0, Vxi + c0);
   }
 }
 

@@ -35,20 +35,24 @@ struct WinogradGeometry {
   int tiles_h() const { return (out_height() + m - 1) / m; }
   int tiles_w() const { return (out_width() + m - 1) / m; }
   int64_t tiles() const { return int64_t(tiles_h()) * tiles_w(); }  // per image
-  int64_t weights_size() const { return int64_t(points()) * out_channels * channels; }  // U, dU
+  // The arrays' coordinate planes lie a cache line further apart than their size: the planes
+  // of the residual blocks' arrays are powers of two (1 MB for U), so a tile's P rows, which
+  // the transforms read or write together, would otherwise all map to the same cache sets.
+  static constexpr int64_t kPlanePad = 16;
+  int64_t u_plane() const { return int64_t(out_channels) * channels + kPlanePad; }  // U, dU: (O, C)
+  int64_t v_plane(int n) const { return n * tiles() * channels + kPlanePad; }      // V: (T, C)
+  int64_t m_plane(int n) const { return n * tiles() * out_channels + kPlanePad; }  // M: (T, O)
+  int64_t weights_size() const { return points() * u_plane(); }  // U, dU
 };
 
 // The tile size with the fewer products for an out_h x out_w map (ties go to m = 2, which
 // rounds less): 3 for 6x6 (100 against 144), 2 for 4x4 (64 against 100).
 int winograd_tile_for(int out_h, int out_w);
 
-// Sizes of the full-batch arrays for n images: V (P, T, C) and M (P, T, O), T = n * tiles.
-inline int64_t winograd_v_size(const WinogradGeometry& g, int n) {
-  return int64_t(g.points()) * n * g.tiles() * g.channels;
-}
-inline int64_t winograd_m_size(const WinogradGeometry& g, int n) {
-  return int64_t(g.points()) * n * g.tiles() * g.out_channels;
-}
+// Sizes of the full-batch arrays for n images: V (P, T, C) and M (P, T, O), T = n * tiles, planes
+// as above.
+inline int64_t winograd_v_size(const WinogradGeometry& g, int n) { return g.points() * g.v_plane(n); }
+inline int64_t winograd_m_size(const WinogradGeometry& g, int n) { return g.points() * g.m_plane(n); }
 
 // U (P, O, C) from W (O, C, 3, 3), output channels [o0, o1).
 void winograd_transform_weights(const WinogradGeometry& g, const float* W, float* U, int o0, int o1);
