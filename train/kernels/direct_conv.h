@@ -30,7 +30,9 @@ using Vec = __m512;
 using Mask = __mmask16;
 inline Mask tail_mask(int n) { return n >= 16 ? Mask(0xffff) : Mask((1u << n) - 1); }
 inline Vec load(Mask m, const float* p) { return _mm512_maskz_loadu_ps(m, p); }
+inline Vec load(const float* p) { return _mm512_loadu_ps(p); }
 inline void store(Mask m, float* p, Vec v) { _mm512_mask_storeu_ps(p, m, v); }
+inline void store(float* p, Vec v) { _mm512_storeu_ps(p, v); }
 inline Vec zero() { return _mm512_setzero_ps(); }
 inline Vec broadcast(float f) { return _mm512_set1_ps(f); }
 inline Vec fmadd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
@@ -43,7 +45,9 @@ inline Mask tail_mask(int n) {
   return _mm256_cmpgt_epi32(_mm256_set1_epi32(n), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
 }
 inline Vec load(Mask m, const float* p) { return _mm256_maskload_ps(p, m); }
+inline Vec load(const float* p) { return _mm256_loadu_ps(p); }
 inline void store(Mask m, float* p, Vec v) { _mm256_maskstore_ps(p, m, v); }
+inline void store(float* p, Vec v) { _mm256_storeu_ps(p, v); }
 inline Vec zero() { return _mm256_setzero_ps(); }
 inline Vec broadcast(float f) { return _mm256_set1_ps(f); }
 inline Vec fmadd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
@@ -60,18 +64,18 @@ struct DirectConvGeometry {
 
 namespace direct_conv_detail {
 // One output row segment of NV vectors at (o, oh, ow0); NV is a template parameter so the
-// accumulators live in registers.
-template <int NV>
+// accumulators live in registers. Only the last vector can be partial (kPartial): the others
+// use plain loads, since AVX2's masked loads (vmaskmovps) run at half their rate or less on the
+// Zen 3 machine (the output conv's forward ran at 12 GFLOP/s per core with every load masked, 30 with
+// plain loads).
+template <int NV, bool kPartial>
 inline void forward_segment(const DirectConvGeometry& g, const float* x, const float* W, float* y, int o,
                             int oh, int ow0, int OW) {
   const int k = g.kernel;
   const int64_t in_plane = int64_t(g.height) * g.width;
-  Mask m[NV];
+  const Mask last = tail_mask(OW - ow0 - kLanes * (NV - 1));
   Vec acc[NV];
-  for (int v = 0; v < NV; ++v) {
-    m[v] = tail_mask(OW - ow0 - kLanes * v);
-    acc[v] = zero();
-  }
+  for (int v = 0; v < NV; ++v) acc[v] = zero();
   for (int c = 0; c < g.channels; ++c)
     for (int i = 0; i < k; ++i) {
       const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + ow0;
@@ -81,20 +85,29 @@ inline void forward_segment(const DirectConvGeometry& g, const float* x, const f
         // output conv and its adjoint (GCC 12). Several output channels per segment sharing the
         // loads measured slower (0.9x at 4 and 8).
         Vec xv[NV];
-        for (int v = 0; v < NV; ++v) xv[v] = load(m[v], xr + j + kLanes * v);
+        for (int v = 0; v < NV; ++v)
+          xv[v] = kPartial && v == NV - 1 ? load(last, xr + j + kLanes * v) : load(xr + j + kLanes * v);
         const Vec wv = broadcast(w[j]);
         for (int v = 0; v < NV; ++v) acc[v] = fmadd(wv, xv[v], acc[v]);
       }
     }
-  for (int v = 0; v < NV; ++v) store(m[v], y + kLanes * v, acc[v]);
+  for (int v = 0; v < NV; ++v) {
+    if (kPartial && v == NV - 1)
+      store(last, y + kLanes * v, acc[v]);
+    else
+      store(y + kLanes * v, acc[v]);
+  }
 }
 
-// forward_segment<nv> for a run-time nv in [1, NV].
+// forward_segment<nv, partial> for a run-time nv in [1, NV].
 template <int NV>
-inline void forward_segment_of(int nv, const DirectConvGeometry& g, const float* x, const float* W, float* y,
-                               int o, int oh, int ow0, int OW) {
-  if (nv >= NV) return forward_segment<NV>(g, x, W, y, o, oh, ow0, OW);
-  if constexpr (NV > 1) forward_segment_of<NV - 1>(nv, g, x, W, y, o, oh, ow0, OW);
+inline void forward_segment_of(int nv, bool partial, const DirectConvGeometry& g, const float* x, const float* W,
+                               float* y, int o, int oh, int ow0, int OW) {
+  if (nv >= NV) {
+    if (partial) return forward_segment<NV, true>(g, x, W, y, o, oh, ow0, OW);
+    return forward_segment<NV, false>(g, x, W, y, o, oh, ow0, OW);
+  }
+  if constexpr (NV > 1) forward_segment_of<NV - 1>(nv, partial, g, x, W, y, o, oh, ow0, OW);
 }
 }  // namespace direct_conv_detail
 
@@ -108,7 +121,9 @@ inline void direct_conv_forward(const DirectConvGeometry& g, const float* x, con
     for (int oh = 0; oh < OH; ++oh)
       for (int ow0 = 0; ow0 < OW; ow0 += kSegmentColumns) {
         float* yr = y + o * out_plane + int64_t(oh) * OW + ow0;
-        forward_segment_of<kSegmentVectors>((OW - ow0 + kLanes - 1) / kLanes, g, x, W, yr, o, oh, ow0, OW);
+        const int cols = std::min(OW - ow0, kSegmentColumns);
+        forward_segment_of<kSegmentVectors>((cols + kLanes - 1) / kLanes, cols % kLanes != 0, g, x, W, yr, o, oh,
+                                            ow0, OW);
       }
 }
 
@@ -140,37 +155,61 @@ inline void direct_conv_pad(const DirectConvGeometry& g, const float* dy, float*
                 dyp + (int64_t(o) * PH + oh + p) * PW + p);
 }
 
-// dW += the weight gradient of one image: for each (o, c, i) the k dot products of the dy rows
-// with the x rows shifted by j share one dy load; per-lane partial sums, reduced at the end.
+namespace direct_conv_detail {
+// dW[o][c][i][j0 + j] += sum_{oh, ow} dy[o][oh][ow] x[c][oh + i][ow + j0 + j], j < NJ: NJ dot
+// products sharing each dy load, per-lane partial sums reduced at the end. NJ is a template
+// parameter so the accumulators stay in registers (a run-time count spilled them to the stack
+// at every step: 13 GFLOP/s per core on the output conv's weights).
+template <int NJ>
+inline void weight_row(const DirectConvGeometry& g, const float* x, const float* dy, float* dw, int o, int c, int i,
+                       int j0) {
+  const int OH = g.out_height(), OW = g.out_width();
+  const int64_t in_plane = int64_t(g.height) * g.width, out_plane = int64_t(OH) * OW;
+  Vec acc[NJ];
+  for (int j = 0; j < NJ; ++j) acc[j] = zero();
+  for (int oh = 0; oh < OH; ++oh) {
+    const float* dyr = dy + o * out_plane + int64_t(oh) * OW;
+    const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + j0;
+    int ow = 0;
+    for (; ow + kLanes <= OW; ow += kLanes) {  // plain loads (see forward_segment)
+      const Vec d = load(dyr + ow);
+      for (int j = 0; j < NJ; ++j) acc[j] = fmadd(d, load(xr + ow + j), acc[j]);
+    }
+    if (ow < OW) {
+      const Mask m = tail_mask(OW - ow);
+      const Vec d = load(m, dyr + ow);
+      for (int j = 0; j < NJ; ++j) acc[j] = fmadd(d, load(m, xr + ow + j), acc[j]);
+    }
+  }
+  for (int j = 0; j < NJ; ++j) {
+    float lanes[kLanes];  // (GCC 12 warns inside _mm512_reduce_add_ps)
+    store(lanes, acc[j]);
+    float sum = 0;
+    for (float v : lanes) sum += v;
+    dw[j] += sum;
+  }
+}
+
+// weight_row<nj> for a run-time nj in [1, NJ].
+template <int NJ>
+inline void weight_row_of(int nj, const DirectConvGeometry& g, const float* x, const float* dy, float* dw, int o,
+                          int c, int i, int j0) {
+  if (nj >= NJ) return weight_row<NJ>(g, x, dy, dw, o, c, i, j0);
+  if constexpr (NJ > 1) weight_row_of<NJ - 1>(nj, g, x, dy, dw, o, c, i, j0);
+}
+}  // namespace direct_conv_detail
+
+// dW += the weight gradient of one image, kernel rows in runs of up to 8 taps.
 inline void direct_conv_backward_weights(const DirectConvGeometry& g, const float* x, const float* dy, float* dW) {
   using namespace direct_conv_detail;
-  constexpr int kMaxKernel = 8;
-  const int k = g.kernel, OH = g.out_height(), OW = g.out_width();
-  const int64_t in_plane = int64_t(g.height) * g.width, out_plane = int64_t(OH) * OW;
+  constexpr int kMaxRun = 8;
+  const int k = g.kernel;
   for (int o = 0; o < g.out_channels; ++o)
     for (int c = 0; c < g.channels; ++c)
       for (int i = 0; i < k; ++i)
-        for (int j0 = 0; j0 < k; j0 += kMaxKernel) {
-          const int nj = std::min(kMaxKernel, k - j0);
-          Vec acc[kMaxKernel];
-          for (int j = 0; j < kMaxKernel; ++j) acc[j] = zero();
-          for (int oh = 0; oh < OH; ++oh) {
-            const float* dyr = dy + o * out_plane + int64_t(oh) * OW;
-            const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + j0;
-            for (int ow = 0; ow < OW; ow += kLanes) {
-              const Mask m = tail_mask(OW - ow);
-              const Vec d = load(m, dyr + ow);
-              for (int j = 0; j < nj; ++j) acc[j] = fmadd(d, load(m, xr + ow + j), acc[j]);
-            }
-          }
+        for (int j0 = 0; j0 < k; j0 += kMaxRun) {
           float* dw = dW + ((int64_t(o) * g.channels + c) * k + i) * k + j0;
-          for (int j = 0; j < nj; ++j) {
-            float lanes[kLanes];  // (GCC 12 warns inside _mm512_reduce_add_ps)
-            store(tail_mask(kLanes), lanes, acc[j]);
-            float sum = 0;
-            for (float v : lanes) sum += v;
-            dw[j] += sum;
-          }
+          weight_row_of<kMaxRun>(std::min(kMaxRun, k - j0), g, x, dy, dw, o, c, i, j0);
         }
 }
 
