@@ -346,19 +346,15 @@ void transform_weights_lanes(const float* w, int64_t xi_stride, float* u) {  // 
     for (int j = 0; j < L; ++j) u[xi * xi_stride + j] = y[xi][j];
 }
 
-// One output channel at a time, through a (P, C) buffer: its rows go to U one whole row (C
-// floats) at a time, which streams, where P rows of 8 lanes at once did not (3x slower for P = 25).
 template <int m>
 void transform_weights(const WinogradGeometry& g, const float* W, float* U, int o0, int o1) {
-  constexpr int kP = (m + 2) * (m + 2);
   const int C = g.channels;
-  float* rows = grown(&buffers().xt, kP * int64_t(C));
   for (int o = o0; o < o1; ++o) {
     const float* w = W + int64_t(o) * C * 9;
+    float* u = U + int64_t(o) * C;
     int c = 0;
-    for (; c + 8 <= C; c += 8) transform_weights_lanes<m, 8>(w + c * 9, C, rows + c);
-    for (; c < C; ++c) transform_weights_lanes<m, 1>(w + c * 9, C, rows + c);
-    for (int xi = 0; xi < kP; ++xi) std::copy_n(rows + xi * C, C, U + xi * g.u_plane() + int64_t(o) * C);
+    for (; c + 8 <= C; c += 8) transform_weights_lanes<m, 8>(w + c * 9, g.u_plane(), u + c);
+    for (; c < C; ++c) transform_weights_lanes<m, 1>(w + c * 9, g.u_plane(), u + c);
   }
 }
 
@@ -373,18 +369,15 @@ void weight_grad_lanes(const float* du, int64_t xi_stride, float* dw) {  // du =
     for (int k = 0; k < 9; ++k) dw[j * 9 + k] += y[k][j];
 }
 
-// Through a (P, C) buffer, as transform_weights.
 template <int m>
 void weight_grad(const WinogradGeometry& g, const float* dU, float* dW, int o0, int o1) {
-  constexpr int kP = (m + 2) * (m + 2);
   const int C = g.channels;
-  float* rows = grown(&buffers().xt, kP * int64_t(C));
   for (int o = o0; o < o1; ++o) {
-    for (int xi = 0; xi < kP; ++xi) std::copy_n(dU + xi * g.u_plane() + int64_t(o) * C, C, rows + xi * C);
+    const float* du = dU + int64_t(o) * C;
     float* dw = dW + int64_t(o) * C * 9;
     int c = 0;
-    for (; c + 8 <= C; c += 8) weight_grad_lanes<m, 8>(rows + c, C, dw + c * 9);
-    for (; c < C; ++c) weight_grad_lanes<m, 1>(rows + c, C, dw + c * 9);
+    for (; c + 8 <= C; c += 8) weight_grad_lanes<m, 8>(du + c, g.u_plane(), dw + c * 9);
+    for (; c < C; ++c) weight_grad_lanes<m, 1>(du + c, g.u_plane(), dw + c * 9);
   }
 }
 
