@@ -441,8 +441,8 @@ void winograd_forward_products(const WinogradGeometry& g, int n, const float* V,
   }
 }
 
-void winograd_backward_products(const WinogradGeometry& g, int n, float* V, const float* dM, const float* U,
-                                float* dU, bool data, int threads, int i0, int i1) {
+void winograd_backward_products(const WinogradGeometry& g, int n, const float* V, const float* dM, const float* U,
+                                float* dU, float* dV, int threads, int i0, int i1) {
   const int C = g.channels, O = g.out_channels, S = column_blocks(g, threads);
   const int64_t T = n * g.tiles();
   float* dMT = grown(&buffers().mt, T * O);
@@ -450,16 +450,16 @@ void winograd_backward_products(const WinogradGeometry& g, int n, float* V, cons
   for (int item = i0; item < i1; ++item) {
     const int xi = item / S, j = item % S;
     const int64_t c0 = int64_t(C) * j / S, c1 = int64_t(C) * (j + 1) / S;
-    float* Vxi = V + xi * g.v_plane(n);
+    const float* Vxi = V + xi * g.v_plane(n);
     const float* dMxi = dM + xi * g.m_plane(n);
     if (transposed != xi) transpose(dMxi, T, O, O, dMT, T), transposed = xi;
     GemmArgs w;  // dU_xi[:, c0:c1] (O, cols) = dM_xi^T (O, T) V_xi[:, c0:c1] (T, cols)
     w.m = O, w.n = c1 - c0, w.k = T, w.lda = T, w.ldb = C, w.ldc = C;
     gemm_fast(w, dMT, Vxi + c0, dU + xi * g.u_plane() + c0);
-    if (!data) continue;
-    GemmArgs d;  // dV_xi[:, c0:c1] (T, cols) = dM_xi (T, O) U_xi[:, c0:c1] (O, cols), over V's block
+    if (!dV) continue;
+    GemmArgs d;  // dV_xi[:, c0:c1] (T, cols) = dM_xi (T, O) U_xi[:, c0:c1] (O, cols)
     d.m = T, d.n = c1 - c0, d.k = O, d.lda = O, d.ldb = C, d.ldc = C;
-    gemm_fast(d, dMxi, U + xi * g.u_plane() + c0, Vxi + c0);
+    gemm_fast(d, dMxi, U + xi * g.u_plane() + c0, dV + xi * g.v_plane(n) + c0);
   }
 }
 

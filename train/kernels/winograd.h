@@ -77,9 +77,9 @@ int winograd_product_items(const WinogradGeometry& g, int threads);
 // M_xi = V_xi U_xi^T for items [i0, i1) of winograd_product_items(g, threads).
 void winograd_forward_products(const WinogradGeometry& g, int n, const float* V, const float* U, float* M,
                                int threads, int i0, int i1);
-// dU_xi = dM_xi^T V_xi (overwritten), and with `data`, then V_xi = dV_xi = dM_xi U_xi (V is
-// overwritten by its gradient, block by block after its use), for items [i0, i1).
-void winograd_backward_products(const WinogradGeometry& g, int n, float* V, const float* dM, const float* U,
-                                float* dU, bool data, int threads, int i0, int i1);
+// dU_xi = dM_xi^T V_xi and, unless dV is null, dV_xi = dM_xi U_xi (both overwritten), for items
+// [i0, i1). dV has V's layout.
+void winograd_backward_products(const WinogradGeometry& g, int n, const float* V, const float* dM, const float* U,
+                                float* dU, float* dV, int threads, int i0, int i1);
 
 }  // namespace transteleop

@@ -324,26 +324,26 @@ WinogradGeometry winograd_geometry(const ExecContext& ctx, const Conv2dT<float>&
 }
 
 // Phases over the pool (winograd.h): the weights transformed (split over output channels), the
-// input tiles (over images) into the shared V, the products (over coordinates) into the shared
-// M, the outputs (over images).
+// input tiles (over images) into V, kept in the cache for the backward, the products (over
+// coordinates) into the shared M, the outputs (over images).
 void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
                       Conv2dT<float>::Cache* c) {
   const WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
   const int n = x.dim(0), threads = ctx.pool->num_threads();
   if (int64_t(c->W_wino.size()) < g.weights_size()) c->W_wino.resize(g.weights_size());
   c->W_wino_tile = g.m;
-  Tensor& V = ctx.shared_scratch(0);
+  if (int64_t(c->V_wino.size()) < winograd_v_size(g, n)) c->V_wino.resize(winograd_v_size(g, n));
+  float* V = c->V_wino.data();
   Tensor& M = ctx.shared_scratch(1);
-  V.resize({int(winograd_v_size(g, n))});
   M.resize({int(winograd_m_size(g, n))});
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
     winograd_transform_weights(g, L.W.data(), c->W_wino.data(), int(o0), int(o1));
   });
   ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-    winograd_input_transform(g, n, x.data(), V.data(), int(n0), int(n1));
+    winograd_input_transform(g, n, x.data(), V, int(n0), int(n1));
   });
   ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
-    winograd_forward_products(g, n, V.data(), c->W_wino.data(), M.data(), threads, int(i0), int(i1));
+    winograd_forward_products(g, n, V, c->W_wino.data(), M.data(), threads, int(i0), int(i1));
   });
   ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
     winograd_output_transform(g, n, M.data(), y->data(), int(n0), int(n1));
@@ -352,32 +352,33 @@ void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x
   add_bias(ctx, L, n, int64_t(ys[2]) * ys[3], y->data());
 }
 
-// The input tiles are recomputed rather than kept from the forward. The products see the whole
-// batch, so dU is one array: no per-thread parts to hold and sum.
+// The input tiles V are the forward's (1.56x the padded input for F(3x3, 3x3): 6.5 MB per
+// residual conv of a batch of 32, against recomputing them, 5% of the conv's time). The products
+// see the whole batch, so dU is one array: no per-thread parts to hold and sum.
 void backward_winograd(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
                        const Conv2dT<float>::Cache& c, Tensor* dx) {
   WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
   TT_CHECK(c.W_wino_tile == 2 || c.W_wino_tile == 3, "conv backward on the Winograd path without its forward");
   g.m = c.W_wino_tile;  // the forward's tile, whatever ctx.winograd_tile says now
   const int n = x.dim(0), threads = ctx.pool->num_threads();
-  Tensor& V = ctx.shared_scratch(0);
+  TT_CHECK(int64_t(c.V_wino.size()) >= winograd_v_size(g, n), "conv backward: the Winograd forward's tiles are missing");
+  Tensor& dV = ctx.shared_scratch(0);
   Tensor& dM = ctx.shared_scratch(1);
   Tensor& dU = ctx.shared_scratch(2);
-  V.resize({int(winograd_v_size(g, n))});
+  if (dx) dV.resize({int(winograd_v_size(g, n))});
   dM.resize({int(winograd_m_size(g, n))});
   dU.resize({int(g.weights_size())});
   ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-    winograd_input_transform(g, n, x.data(), V.data(), int(n0), int(n1));
     winograd_output_adjoint(g, n, dy.data(), dM.data(), int(n0), int(n1));
   });
   ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
-    winograd_backward_products(g, n, V.data(), dM.data(), c.W_wino.data(), dU.data(), dx != nullptr, threads,
-                               int(i0), int(i1));
+    winograd_backward_products(g, n, c.V_wino.data(), dM.data(), c.W_wino.data(), dU.data(),
+                               dx ? dV.data() : nullptr, threads, int(i0), int(i1));
   });
   if (dx) {
     dx->resize(x.shape());
     ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-      winograd_input_adjoint(g, n, V.data(), dx->data(), int(n0), int(n1));
+      winograd_input_adjoint(g, n, dV.data(), dx->data(), int(n0), int(n1));
     });
   }
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {

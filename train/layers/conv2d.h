@@ -28,6 +28,7 @@ struct Conv2dT {
     ConvPrimitiveWeights W_prim;   // W in the oneDNN primitives' layouts (primitive path)
     std::vector<float> W_wino;     // W transformed for our Winograd path, (P, O, C)
     int W_wino_tile = 0;           // its output tile m (2 or 3), set by the forward
+    std::vector<float> V_wino;     // the forward's transformed input tiles, (P, T, C), for the backward
   };
 
   Shape output_shape(const Shape& x) const;
