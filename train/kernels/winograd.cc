@@ -7,6 +7,10 @@
 #include <algorithm>
 #include <vector>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "render/error.h"
 #include "train/kernels/gemm.h"
 
@@ -180,12 +184,38 @@ inline void map_rows(const float* const* in, float* const* out, int64_t n) {
   }
 }
 
-// b (cols, rows) with row stride ldb = a (rows, cols) with row stride lda, transposed; 8 x 8 blocks.
+#if defined(__AVX2__)
+// One full 8 x 8 block in registers (unpack, shuffle, then swap the 128-bit halves).
+inline void transpose8x8(const float* a, int64_t lda, float* b, int64_t ldb) {
+  __m256 r[8], t[8];
+  for (int i = 0; i < 8; ++i) r[i] = _mm256_loadu_ps(a + i * lda);
+  for (int i = 0; i < 8; i += 2) t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]), t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+  for (int i = 0; i < 8; i += 4) {
+    r[i] = _mm256_shuffle_ps(t[i], t[i + 2], _MM_SHUFFLE(1, 0, 1, 0));
+    r[i + 1] = _mm256_shuffle_ps(t[i], t[i + 2], _MM_SHUFFLE(3, 2, 3, 2));
+    r[i + 2] = _mm256_shuffle_ps(t[i + 1], t[i + 3], _MM_SHUFFLE(1, 0, 1, 0));
+    r[i + 3] = _mm256_shuffle_ps(t[i + 1], t[i + 3], _MM_SHUFFLE(3, 2, 3, 2));
+  }
+  for (int i = 0; i < 4; ++i) {
+    _mm256_storeu_ps(b + i * ldb, _mm256_permute2f128_ps(r[i], r[i + 4], 0x20));
+    _mm256_storeu_ps(b + (i + 4) * ldb, _mm256_permute2f128_ps(r[i], r[i + 4], 0x31));
+  }
+}
+#endif
+
+// b (cols, rows) with row stride ldb = a (rows, cols) with row stride lda, transposed; 8 x 8
+// blocks (in registers on AVX2), the edges one by one.
 void transpose(const float* a, int64_t rows, int64_t cols, int64_t lda, float* b, int64_t ldb) {
   constexpr int kB = 8;
   for (int64_t r0 = 0; r0 < rows; r0 += kB)
     for (int64_t c0 = 0; c0 < cols; c0 += kB) {
       const int64_t r1 = std::min(rows, r0 + kB), c1 = std::min(cols, c0 + kB);
+#if defined(__AVX2__)
+      if (r1 - r0 == kB && c1 - c0 == kB) {
+        transpose8x8(a + r0 * lda + c0, lda, b + c0 * ldb + r0, ldb);
+        continue;
+      }
+#endif
       for (int64_t c = c0; c < c1; ++c)
         for (int64_t r = r0; r < r1; ++r) b[c * ldb + r] = a[r * lda + c];
     }
