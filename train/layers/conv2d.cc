@@ -1,6 +1,5 @@
 #include "train/layers/conv2d.h"
 
-#include <array>
 #include <type_traits>
 
 #include "train/kernels/bf16_weights.h"
