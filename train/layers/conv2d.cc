@@ -382,17 +382,8 @@ void backward_winograd(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, con
   }
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
     winograd_weight_grad(g, dU.data(), L.dW.data(), int(o0), int(o1));
-    if (!L.has_bias) return;
-    const int64_t hw = int64_t(dy.dim(2)) * dy.dim(3);
-    for (int64_t o = o0; o < o1; ++o) {
-      float sum = 0.f;
-      for (int img = 0; img < n; ++img) {
-        const float* d = dy.data() + (int64_t(img) * L.out_channels + o) * hw;
-        for (int64_t p = 0; p < hw; ++p) sum += d[p];
-      }
-      L.db[o] += sum;
-    }
   });
+  add_bias_grad(ctx, L, n, int64_t(dy.dim(2)) * dy.dim(3), dy.data());
 }
 
 }  // namespace

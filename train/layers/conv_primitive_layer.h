@@ -51,6 +51,23 @@ void add_bias(ExecContext& ctx, const Layer& L, int64_t n, int64_t hw, float* y)
   });
 }
 
+// The adjoint of add_bias: db[o] += the sum of dy's (n, o) rows of hw values, split over the
+// channels (each channel's sum in image order, whatever the thread count).
+template <typename Layer>
+void add_bias_grad(ExecContext& ctx, Layer& L, int64_t n, int64_t hw, const float* dy) {
+  if (!L.has_bias) return;
+  ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
+    for (int64_t o = o0; o < o1; ++o) {
+      float sum = 0.f;
+      for (int64_t img = 0; img < n; ++img) {
+        const float* row = dy + (img * L.out_channels + o) * hw;
+        for (int64_t p = 0; p < hw; ++p) sum += row[p];
+      }
+      L.db[int(o)] += sum;
+    }
+  });
+}
+
 template <typename Layer>
 void forward_primitive(ExecContext& ctx, const Layer& L, ConvPrimitiveShape s, const Tensor& x, Tensor* y,
                        typename Layer::Cache* c) {
