@@ -315,10 +315,11 @@ bool use_our_winograd(const ExecContext& ctx, const Conv2dT<float>& L) {
          L.out_channels >= 16 && !conv_winograd_available();
 }
 
-WinogradGeometry winograd_geometry(const ExecContext& ctx, const Conv2dT<float>& L, const Shape& xs) {
+// tile: 2 or 3, or 0 = winograd_tile_for's choice.
+WinogradGeometry winograd_geometry(const Conv2dT<float>& L, const Shape& xs, int tile) {
   WinogradGeometry g;
   g.channels = xs[1], g.height = xs[2], g.width = xs[3], g.out_channels = L.out_channels, g.pad = L.padding;
-  g.m = ctx.winograd_tile ? ctx.winograd_tile : winograd_tile_for(g.out_height(), g.out_width());
+  g.m = tile ? tile : winograd_tile_for(g.out_height(), g.out_width());
   return g;
 }
 
@@ -327,7 +328,7 @@ WinogradGeometry winograd_geometry(const ExecContext& ctx, const Conv2dT<float>&
 // coordinates) into the shared M, the outputs (over images).
 void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x, Tensor* y,
                       Conv2dT<float>::Cache* c) {
-  const WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
+  const WinogradGeometry g = winograd_geometry(L, x.shape(), ctx.winograd_tile);
   const int n = x.dim(0), threads = ctx.pool->num_threads();
   if (int64_t(c->W_wino.size()) < g.weights_size()) c->W_wino.resize(g.weights_size());
   c->W_wino_tile = g.m;
@@ -356,9 +357,8 @@ void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x
 // see the whole batch, so dU is one array: no per-thread parts to hold and sum.
 void backward_winograd(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
                        const Conv2dT<float>::Cache& c, Tensor* dx) {
-  WinogradGeometry g = winograd_geometry(ctx, L, x.shape());
   TT_CHECK(c.W_wino_tile == 2 || c.W_wino_tile == 3, "conv backward on the Winograd path without its forward");
-  g.m = c.W_wino_tile;  // the forward's tile, whatever ctx.winograd_tile says now
+  const WinogradGeometry g = winograd_geometry(L, x.shape(), c.W_wino_tile);  // the forward's tile
   const int n = x.dim(0), threads = ctx.pool->num_threads();
   TT_CHECK(int64_t(c.V_wino.size()) >= winograd_v_size(g, n), "conv backward: the Winograd forward's tiles are missing");
   Tensor& dV = ctx.shared_scratch(0);
