@@ -108,10 +108,12 @@ int64_t spatial(const Shape& s) {
 }
 }  // namespace
 
-// Training-mode statistics are computed in phases so that, with ctx.collective set, each sum
-// spans every rank's samples: per-channel sums and the count -> allreduce -> mean; centred sums of
-// squares -> allreduce -> variance. A single process runs the same phases without the allreduce
-// (the same sums, so the same bits as a one-pass loop).
+// Training-mode statistics per channel: the sum -> the mean; the centred sum of squares -> the
+// variance; then the output pass. With ctx.collective set, each sum spans every rank's samples, so
+// the steps run as phases over all channels with an allreduce between them. Without it (a single
+// process) each channel runs its three steps back to back in one phase, while its values are still
+// in cache (the same sums in the same order, so the same bits; one sweep of the tensor from memory
+// instead of three).
 template <typename T>
 void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c,
                             T post_slope) {
@@ -126,65 +128,85 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
   c->training = ctx.training;
   stats_.resize(size_t(channels) + 1);
   mean_.resize(channels);
-  int64_t M = int64_t(N) * S;
-  if (ctx.training) {
+  const int64_t local_count = int64_t(N) * S;
+  int64_t M = local_count;
+  auto sum = [&](int64_t ch) {
+    double total = 0;
+    for (int n = 0; n < N; ++n) {
+      const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
+      total += row_sum<T>(S, [&](int64_t i) { return xp[i]; });
+    }
+    stats_[ch] = total;
+  };
+  auto centred_squares = [&](int64_t ch) {
+    const double mean = mean_[ch];
+    double sq = 0;
+    for (int n = 0; n < N; ++n) {
+      const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
+      sq += row_sum<T>(S, [&](int64_t i) { return (xp[i] - mean) * (xp[i] - mean); });
+    }
+    stats_[ch] = sq;
+  };
+  auto output = [&](int64_t ch) {
+    double mean, var;
+    if (ctx.training) {
+      mean = mean_[ch];
+      const double sq = stats_[ch];
+      var = sq / M;
+      running_mean[ch] = T((1 - momentum) * running_mean[ch] + momentum * mean);
+      running_var[ch] = T((1 - momentum) * running_var[ch] + momentum * sq / (M - 1));
+    } else {
+      mean = running_mean[ch];
+      var = running_var[ch];
+    }
+    const T inv = T(1 / std::sqrt(var + eps));
+    c->invstd[ch] = inv;
+    const T m = T(mean), g = gamma[ch], bt = beta[ch];
+    for (int n = 0; n < N; ++n) {
+      const int64_t off = (int64_t(n) * channels + ch) * S;
+      normalize_row(S, x.data() + off, y->data() + off, c->xhat.data() + off, m, inv, g, bt, post_slope);
+    }
+  };
+  auto check_count = [&] {
+    TT_CHECK(M > 1, "batch norm in training mode needs more than one value per channel, got input ", s);
+  };
+  if (ctx.training && ctx.collective) {
     ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
-      for (int64_t ch = c0; ch < c1; ++ch) {
-        double sum = 0;
-        for (int n = 0; n < N; ++n) {
-          const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
-          sum += row_sum<T>(S, [&](int64_t i) { return xp[i]; });
-        }
-        stats_[ch] = sum;
-      }
+      for (int64_t ch = c0; ch < c1; ++ch) sum(ch);
     });
-    stats_[channels] = double(M);
-    if (ctx.collective) ctx.collective->allreduce_sum(stats_.data(), channels + 1);
+    stats_[channels] = double(local_count);
+    ctx.collective->allreduce_sum(stats_.data(), channels + 1);
     M = int64_t(stats_[channels]);
-    TT_CHECK(M > 1, "batch norm in training mode needs more than one value per channel, got "
-             "input ", s);
+    check_count();
     for (int ch = 0; ch < channels; ++ch) mean_[ch] = stats_[ch] / M;
     ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
-      for (int64_t ch = c0; ch < c1; ++ch) {
-        const double mean = mean_[ch];
-        double sq = 0;
-        for (int n = 0; n < N; ++n) {
-          const T* xp = x.data() + (int64_t(n) * channels + ch) * S;
-          sq += row_sum<T>(S, [&](int64_t i) { return (xp[i] - mean) * (xp[i] - mean); });
-        }
-        stats_[ch] = sq;
-      }
+      for (int64_t ch = c0; ch < c1; ++ch) centred_squares(ch);
     });
-    if (ctx.collective) ctx.collective->allreduce_sum(stats_.data(), channels);
+    ctx.collective->allreduce_sum(stats_.data(), channels);
+    ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
+      for (int64_t ch = c0; ch < c1; ++ch) output(ch);
+    });
+    return;
   }
+  if (ctx.training) check_count();
   ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
     for (int64_t ch = c0; ch < c1; ++ch) {
-      double mean, var;
       if (ctx.training) {
-        mean = mean_[ch];
-        const double sq = stats_[ch];
-        var = sq / M;
-        running_mean[ch] = T((1 - momentum) * running_mean[ch] + momentum * mean);
-        running_var[ch] = T((1 - momentum) * running_var[ch] + momentum * sq / (M - 1));
-      } else {
-        mean = running_mean[ch];
-        var = running_var[ch];
+        sum(ch);
+        mean_[ch] = stats_[ch] / M;
+        centred_squares(ch);
       }
-      const T inv = T(1 / std::sqrt(var + eps));
-      c->invstd[ch] = inv;
-      const T m = T(mean), g = gamma[ch], bt = beta[ch];
-      for (int n = 0; n < N; ++n) {
-        const int64_t off = (int64_t(n) * channels + ch) * S;
-        normalize_row(S, x.data() + off, y->data() + off, c->xhat.data() + off, m, inv, g, bt, post_slope);
-      }
+      output(ch);
     }
   });
 }
 
 // Train mode: dxhat = gamma dy;  dx = invstd / M * (M dxhat - sum(dxhat) - xhat sum(dxhat xhat)).
 // Eval mode: the statistics are constants, dx = gamma invstd dy.
-// With ctx.collective the two sums (and M) for dx span every rank; dgamma and dbeta take the local
-// sums (the training loop's gradient reduction adds the ranks' parameter gradients).
+// With ctx.collective the two sums (and M) for dx span every rank, so the sums and the input
+// gradient run as two phases with an allreduce between; otherwise each channel runs both back to
+// back, as in the forward. dgamma and dbeta take the local sums (the training loop's gradient
+// reduction adds the ranks' parameter gradients).
 template <typename T>
 void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c,
                              TensorT<T>* dx, T post_slope) {
@@ -195,42 +217,50 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
   if (dx) dx->resize(s);
   stats_.resize(2 * size_t(channels) + 1);
   const bool act = post_slope != T(1);
-  ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
-    for (int64_t ch = c0; ch < c1; ++ch) {
-      const T g = gamma[ch], bt = beta[ch];
-      double sum_dy = 0, sum_dy_xhat = 0;
-      for (int n = 0; n < N; ++n) {
-        const T* d = dy.data() + (int64_t(n) * channels + ch) * S;
-        const T* xh = c.xhat.data() + (int64_t(n) * channels + ch) * S;
-        grad_sums_row(S, d, xh, g, bt, act ? post_slope : T(1), act, &sum_dy, &sum_dy_xhat);
-      }
-      dgamma[ch] += T(sum_dy_xhat);
-      dbeta[ch] += T(sum_dy);
-      stats_[2 * ch] = sum_dy;
-      stats_[2 * ch + 1] = sum_dy_xhat;
-    }
-  });
-  if (!dx) return;
   int64_t M = int64_t(N) * S;
-  if (c.training && ctx.collective) {
+  auto sums = [&](int64_t ch) {
+    const T g = gamma[ch], bt = beta[ch];
+    double sum_dy = 0, sum_dy_xhat = 0;
+    for (int n = 0; n < N; ++n) {
+      const T* d = dy.data() + (int64_t(n) * channels + ch) * S;
+      const T* xh = c.xhat.data() + (int64_t(n) * channels + ch) * S;
+      grad_sums_row(S, d, xh, g, bt, act ? post_slope : T(1), act, &sum_dy, &sum_dy_xhat);
+    }
+    dgamma[ch] += T(sum_dy_xhat);
+    dbeta[ch] += T(sum_dy);
+    stats_[2 * ch] = sum_dy;
+    stats_[2 * ch + 1] = sum_dy_xhat;
+  };
+  auto input_grad = [&](int64_t ch) {
+    const T g = gamma[ch], bt = beta[ch], inv = c.invstd[ch];
+    // dx = k (dz - a - xhat b); eval mode: a = b = 0 (constant statistics).
+    const T k = g * inv;
+    const T a = c.training ? T(stats_[2 * ch] / M) : T(0);
+    const T b = c.training ? T(stats_[2 * ch + 1] / M) : T(0);
+    for (int n = 0; n < N; ++n) {
+      const int64_t off = (int64_t(n) * channels + ch) * S;
+      if (act)
+        input_grad_row_act(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b, g, bt, post_slope);
+      else
+        input_grad_row(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b);
+    }
+  };
+  if (dx && c.training && ctx.collective) {
+    ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
+      for (int64_t ch = c0; ch < c1; ++ch) sums(ch);
+    });
     stats_[2 * channels] = double(M);
     ctx.collective->allreduce_sum(stats_.data(), 2 * channels + 1);
     M = int64_t(stats_[2 * channels]);
+    ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
+      for (int64_t ch = c0; ch < c1; ++ch) input_grad(ch);
+    });
+    return;
   }
   ctx.pool->parallel_for(channels, [&](int64_t c0, int64_t c1, int) {
     for (int64_t ch = c0; ch < c1; ++ch) {
-      const T g = gamma[ch], bt = beta[ch], inv = c.invstd[ch];
-      // dx = k (dz - a - xhat b); eval mode: a = b = 0 (constant statistics).
-      const T k = g * inv;
-      const T a = c.training ? T(stats_[2 * ch] / M) : T(0);
-      const T b = c.training ? T(stats_[2 * ch + 1] / M) : T(0);
-      for (int n = 0; n < N; ++n) {
-        const int64_t off = (int64_t(n) * channels + ch) * S;
-        if (act)
-          input_grad_row_act(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b, g, bt, post_slope);
-        else
-          input_grad_row(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b);
-      }
+      sums(ch);
+      if (dx) input_grad(ch);
     }
   });
 }
