@@ -2,10 +2,12 @@
 // a name, the values and the gradient of the same size (layers accumulate into grad).
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
 #include "train/tensor.h"
+#include "train/thread_pool.h"
 
 namespace transteleop {
 
@@ -26,6 +28,21 @@ void append_params(const std::string& prefix, std::vector<ParamRefT<T>> from,
 template <typename T>
 void zero_grads(const std::vector<ParamRefT<T>>& params) {
   for (auto& p : params) p.grad->zero();
+}
+
+// The same, each large gradient split over the pool (a step's gradients are the model's size:
+// 150 MB for the compact Transteleop, zeroed at every step).
+template <typename T>
+void zero_grads(const std::vector<ParamRefT<T>>& params, ThreadPool& pool) {
+  constexpr int64_t kChunk = int64_t(1) << 16;
+  for (auto& p : params) {
+    T* g = p.grad->data();
+    if (p.grad->size() < 2 * kChunk) {
+      p.grad->zero();
+      continue;
+    }
+    pool.parallel_for(p.grad->size(), [g](int64_t b, int64_t e, int) { std::fill(g + b, g + e, T(0)); }, kChunk);
+  }
 }
 
 }  // namespace transteleop

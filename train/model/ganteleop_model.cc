@@ -59,7 +59,7 @@ std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& 
   const Tensor& fake = *out.image;
 
   // 2. Discriminator step on real and (detached) generated images.
-  zero_grads(d_params_);
+  zero_grads(d_params_, *ctx.pool);
   const Tensor& real_logits = disc_.forward(ctx, d_input(batch.human, batch.robot, &real_in_));
   ones_.resize(real_logits.shape());
   ones_.fill(1.f);
@@ -75,7 +75,7 @@ std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& 
   d_opt_->step(*ctx.pool);
 
   // 3. Generator step: hand loss + adversarial loss through the updated D.
-  zero_grads(g_params_);
+  zero_grads(g_params_, *ctx.pool);
   const double gan = bce_with_logits_loss(disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)),
                                           ones_, &d_logits_);
   scale(&d_logits_, w.gan_weight);

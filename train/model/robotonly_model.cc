@@ -24,7 +24,7 @@ std::vector<LossTerm> RobotonlyModel::train_step(ExecContext& ctx, const Batch& 
                                                  const GradReducer& reduce) {
   const bool was_training = ctx.training;
   ctx.training = true;
-  zero_grads(params_);
+  zero_grads(params_, *ctx.pool);
   const auto out = net_.forward(ctx, batch.robot, rng);
   joint_map_.to_output(batch.joints, &target_out_);
   const double joint = mse_loss(*out.joints, target_out_, &d_joints_);

@@ -57,7 +57,7 @@ std::vector<LossTerm> TeachNetModel::train_step(ExecContext& ctx, const Batch& b
   const bool was_training = ctx.training;
   ctx.training = true;
   const LossConfig& w = config_.loss;
-  zero_grads(params_);
+  zero_grads(params_, *ctx.pool);
   joint_map_.to_output(batch.joints, &target_);
   // Robot branch: its joint terms only (the consistency target is stop_grad(e_r)).
   const auto r = robot_.forward(ctx, batch.robot);

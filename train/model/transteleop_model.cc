@@ -16,7 +16,7 @@ std::vector<LossTerm> TransteleopModel::train_step(ExecContext& ctx, const Batch
                                                    const GradReducer& reduce) {
   const bool was_training = ctx.training;
   ctx.training = true;
-  zero_grads(params_);
+  zero_grads(params_, *ctx.pool);
   const auto out = net_.forward(ctx, batch.human, rng);
   last_image_ = out.image;
   joint_map_.to_output(batch.joints, &target_out_);
