@@ -37,16 +37,22 @@ struct DropoutT {
     const uint32_t threshold = static_cast<uint32_t>(p * 65536.0);
     const uint64_t key = rng->next_u64();
     const int64_t samples = x.dim(0), per_sample = x.size() / samples;
-    for (int64_t n = 0; n < samples; ++n) {
-      uint64_t state = mix64(key ^ mix64(uint64_t(ctx.sample_offset + n)));
-      T* m = c->scale.data() + n * per_sample;
-      for (int64_t i = 0; i < per_sample; i += 4) {
-        uint64_t bits = splitmix64(state);
-        for (int64_t j = i; j < std::min<int64_t>(i + 4, per_sample); ++j, bits >>= 16)
-          m[j] = (bits & 0xffff) >= threshold ? keep : T(0);
+    T* const scale = c->scale.data();
+    const T* const xd = x.data();
+    T* const yd = y->data();
+    const int64_t offset = ctx.sample_offset;
+    ctx.pool->parallel_for(samples, [=](int64_t n0, int64_t n1, int) {
+      for (int64_t n = n0; n < n1; ++n) {
+        uint64_t state = mix64(key ^ mix64(uint64_t(offset + n)));
+        T* m = scale + n * per_sample;
+        for (int64_t i = 0; i < per_sample; i += 4) {
+          uint64_t bits = splitmix64(state);
+          for (int64_t j = i; j < std::min<int64_t>(i + 4, per_sample); ++j, bits >>= 16)
+            m[j] = (bits & 0xffff) >= threshold ? keep : T(0);
+        }
+        for (int64_t i = n * per_sample; i < (n + 1) * per_sample; ++i) yd[i] = xd[i] * scale[i];
       }
-    }
-    for (int64_t i = 0; i < x.size(); ++i) (*y)[i] = x[i] * c->scale[i];
+    });
   }
   // SplitMix64 (Steele et al.): advances *state and returns the next 64 random bits.
   static uint64_t splitmix64(uint64_t& state) {
@@ -64,7 +70,12 @@ struct DropoutT {
       return;
     }
     TT_CHECK(c.scale.size() == dy.size(), "dropout backward: dy ", dy.shape());
-    for (int64_t i = 0; i < dy.size(); ++i) (*dx)[i] = dy[i] * c.scale[i];
+    const T* const d = dy.data();
+    const T* const scale = c.scale.data();
+    T* const out = dx->data();
+    ctx.pool->parallel_for(dy.size(), [=](int64_t b, int64_t e, int) {
+      for (int64_t i = b; i < e; ++i) out[i] = d[i] * scale[i];
+    }, 16384);
   }
 };
 
