@@ -80,17 +80,26 @@ void input_grad_row_act(int64_t n, const T* dy, const T* __restrict xhat, T* dx,
 template <typename T>
 void grad_sums_row(int64_t n, const T* __restrict dy, const T* __restrict xhat, T g, T bt, T slope, bool act,
                    double* s_dz, double* s_dzx) {
-  double a[kLanes] = {}, b[kLanes] = {};
+  // The first block initialises the lanes (0 + d is d): zero-initialised lane arrays had been a
+  // `rep stos` per call, a quarter of this function's time on the 6x6 maps' 36-value rows.
+  double a[kLanes], b[kLanes];
   auto dz = [=](int64_t i) { return !act || g * xhat[i] + bt > T(0) ? dy[i] : slope * dy[i]; };
   int64_t i = 0;
-  for (; i + kLanes <= n; i += kLanes)
-    for (int l = 0; l < kLanes; ++l) {
-      const T d = dz(i + l);
-      a[l] += d;
-      b[l] += double(d) * xhat[i + l];
-    }
   double sa = 0, sb = 0;
-  for (int l = 0; l < kLanes; ++l) sa += a[l], sb += b[l];
+  if (n >= kLanes) {
+    for (int l = 0; l < kLanes; ++l) {
+      const T d = dz(l);
+      a[l] = d;
+      b[l] = double(d) * xhat[l];
+    }
+    for (i = kLanes; i + kLanes <= n; i += kLanes)
+      for (int l = 0; l < kLanes; ++l) {
+        const T d = dz(i + l);
+        a[l] += d;
+        b[l] += double(d) * xhat[i + l];
+      }
+    for (int l = 0; l < kLanes; ++l) sa += a[l], sb += b[l];
+  }
   for (; i < n; ++i) {
     const T d = dz(i);
     sa += d;
