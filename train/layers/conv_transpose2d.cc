@@ -167,36 +167,6 @@ void forward_fast(ExecContext& ctx, const ConvTranspose2dT<float>& L, const Tens
   });
 }
 
-// One image of a large map (no grouping), in tiles of x's rows (the rows of the adjoint conv's
-// output) so that each (R, tile) lowering of dy stays in cache for its two products, as in
-// Conv2d's backward; x_n and dx_n are read and written in place (ld = hw), without the copies
-// that a group needs.
-void backward_image_tiled(ExecContext& ctx, const ConvTranspose2dT<float>& L, const ConvGeometry& geo,
-                          const float* xn, const float* dyn, float beta, Tensor& col, float* dW_t, float* db_t,
-                          float* dxn, const Bf16Operands& w16) {
-  const int64_t R = geo.rows(), hw = geo.cols(), ohw = int64_t(geo.height) * geo.width;
-  const int Cin = L.in_channels, OW = geo.out_width, tile = im2col_tile_rows(geo);
-  col.resize({int(R), int(int64_t(tile) * OW)});
-  if (db_t)
-    for (int o = 0; o < L.out_channels; ++o)
-      for (int64_t q = 0; q < ohw; ++q) db_t[o] += dyn[o * ohw + q];
-  for (int r0 = 0; r0 < geo.out_height; r0 += tile) {
-    const int r1 = std::min(geo.out_height, r0 + tile);
-    const int64_t ct = int64_t(r1 - r0) * OW, q0 = int64_t(r0) * OW;
-    im2col_rows(geo, dyn, r0, r1, col.data(), ct);
-    // dW (Cin, R) += x_n[:, tile] (Cin, ct) * col^T (ct, R)
-    GemmArgs a;
-    a.trans_b = true, a.m = Cin, a.n = R, a.k = ct, a.lda = hw, a.ldb = ct, a.ldc = R;
-    a.beta = r0 == 0 ? beta : 1.f;
-    gemm(true, ctx.bf16, a, xn + q0, col.data(), dW_t);
-    if (!dxn) continue;
-    // dx_n[:, tile] (Cin, ct) = W (Cin, R) * col (R, ct)
-    GemmArgs d;
-    d.m = Cin, d.n = ct, d.k = R, d.lda = R, d.ldb = ct, d.ldc = hw;
-    gemm(true, ctx.bf16, d, L.W.data(), col.data(), dxn + q0, w16);
-  }
-}
-
 void backward_fast(ExecContext& ctx, ConvTranspose2dT<float>& L, const Tensor& x, const Tensor& dy,
                    const ConvTranspose2dT<float>::Cache& c, Tensor* dx) {
   const Bf16Operands w16{ctx.bf16 ? c.W_bf16.data() : nullptr, nullptr};
@@ -210,21 +180,14 @@ void backward_fast(ExecContext& ctx, ConvTranspose2dT<float>& L, const Tensor& x
   ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int t) {
     const int g_max = image_group_size(hw, n1 - n0);
     Tensor& col = ctx.scratch(t, 0);
-    Tensor& buf = ctx.scratch(t, 1);  // (Cin, cols): gathered x, then dx of the group (g_max > 1)
-    if (g_max > 1) {
-      col.resize({int(R), int(g_max * hw)});
-      buf.resize({Cin, int(g_max * hw)});
-    }
+    Tensor& buf = ctx.scratch(t, 1);  // (Cin, cols): gathered x, then dx of the group
+    col.resize({int(R), int(g_max * hw)});
+    buf.resize({Cin, int(g_max * hw)});
     float* dW_t = reduce.weight_part(t);
     float* db_t = reduce.bias_part(t);
     for (int64_t n = n0; n < n1; n += g_max) {
       const int g = static_cast<int>(std::min<int64_t>(g_max, n1 - n));
       const int64_t cols = g * hw;
-      if (g_max == 1) {
-        backward_image_tiled(ctx, L, geo, x.data() + n * Cin * hw, dy.data() + n * y_img, reduce.beta_for(t), col,
-                             dW_t, db_t, dx ? dx->data() + n * Cin * hw : nullptr, w16);
-        continue;
-      }
       for (int k = 0; k < g; ++k) {
         const float* dyn = dy.data() + (n + k) * y_img;
         im2col(geo, dyn, col.data() + k * hw, cols);

@@ -4,8 +4,6 @@
 
 #include "tests/train/grad_check.h"
 #include "train/kernels/gemm.h"
-#include "train/kernels/im2col.h"
-#include "train/kernels/image_group.h"
 
 namespace transteleop {
 namespace {
@@ -88,48 +86,6 @@ TEST(ConvTranspose2dTest, FastPathMatchesReference) {
     }
   }
   EXPECT_GE(compared, 5);
-}
-
-// Maps large enough that the backward lowers dy in several row tiles (im2col_tile_rows) for one
-// image at a time: the tiles' weight-gradient products accumulate, and dx is written tile by tile
-// in place. Channel counts below 16 keep the layer off the primitives, so the im2col path runs.
-TEST(ConvTranspose2dTest, FastPathMatchesReferenceInRowTiles) {
-  ThreadPool pool(2);
-  ExecContext fast(&pool), ref(&pool);
-  ref.fast = false;
-  Rng rng(14);
-  struct Case {
-    int n, cin, cout, k, s, p, op, h, w;
-    bool bias;
-  };
-  // (3, 15, 3, 2, 1, 1) on 37 x 43: R = 135, 43 columns per row, 22 rows per tile: two tiles, the
-  // second partial. (4, 14, 5, 2, 2, 1) on 29 x 31: R = 350, 12 rows per tile, three tiles.
-  const Case cases[] = {{3, 3, 15, 3, 2, 1, 1, 37, 43, true}, {2, 4, 14, 5, 2, 2, 1, 29, 31, false}};
-  for (const Case& t : cases) {
-    ConvTranspose2d L(t.cin, t.cout, t.k, t.s, t.p, t.op, t.bias);
-    L.W = tensor_cast<float>(random_tensor(L.W.shape(), &rng));
-    if (t.bias) L.b = tensor_cast<float>(random_tensor(L.b.shape(), &rng));
-    Tensor x = tensor_cast<float>(random_tensor({t.n, t.cin, t.h, t.w}, &rng));
-    const ConvGeometry geo{t.cout, L.output_shape(x.shape())[2], L.output_shape(x.shape())[3], t.k, t.s, t.p, t.h, t.w};
-    ASSERT_EQ(image_group_size(int64_t(t.h) * t.w, t.n), 1) << "one image per product";
-    ASSERT_LT(im2col_tile_rows(geo), t.h) << "several row tiles";
-    Tensor dy = tensor_cast<float>(random_tensor(L.output_shape(x.shape()), &rng));
-    Tensor y_f, y_r, dx_f, dx_r;
-    ConvTranspose2d::Cache cf, cr;
-    L.forward(fast, x, &y_f, &cf);
-    L.forward(ref, x, &y_r, &cr);
-    EXPECT_LT(testing::max_rel_diff(y_f, y_r), 1e-5);
-    L.backward(fast, dy, cf, &dx_f);
-    Tensor dW_f = L.dW, db_f = L.db;
-    L.dW.zero();
-    if (t.bias) L.db.zero();
-    L.backward(ref, dy, cr, &dx_r);
-    EXPECT_LT(testing::max_rel_diff(dx_f, dx_r), 1e-5) << "cin " << t.cin;
-    EXPECT_LT(testing::max_rel_diff(dW_f, L.dW), 1e-5) << "cin " << t.cin;
-    if (t.bias) {
-      EXPECT_LT(testing::max_rel_diff(db_f, L.db), 1e-5);
-    }
-  }
 }
 
 // The oneDNN primitive path (>= 16 channels on both sides) against the direct loops: random odd
