@@ -23,7 +23,8 @@ TEST(ReflectionPad2dTest, Gradients) {
       L.forward(ctx, x, &y, &c);
       return testing::dot(y, r);
     };
-    TensorD y, dx;
+    TensorD y, dx(x.shape());
+    dx.fill(1e30);  // the backward overwrites dx (a reused buffer holds the last step's values)
     ReflectionPad2dT<double>::Cache c;
     L.forward(ctx, x, &y, &c);
     L.backward(ctx, r, c, &dx);
