@@ -64,7 +64,7 @@ void child_step(TransteleopVariant variant, int threads, bool bf16, bool winogra
   Tensor d_image, d_joints;
   auto params = net.params();
   auto step = [&] {
-    for (auto& p : params) p.grad->zero();
+    zero_grads(params, pool);  // as the models' train_step
     auto out = net.forward(ctx, x, &rng);
     hand_loss({}, *out.image, *out.joints, target, alpha, tj, &d_image, &d_joints);
     net.backward(ctx, d_image, d_joints);
