@@ -9,6 +9,11 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <type_traits>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace transteleop {
 
@@ -30,6 +35,79 @@ inline void valid_range(int j, int stride, int pad, int width, int out_width, in
   if (*lo > *hi) *lo = *hi;
 }
 
+namespace im2col_detail {
+// Stride 2 along a row: out[q] = r[2q] (gather) and r[2q] += in[q] (scatter-add) for q in [lo, hi),
+// where r[2q] stays inside the row r[first, last]. Blocks of 8 move through AVX2 registers: 16
+// consecutive row values are loaded, and the even ones taken (or the odd ones of the 16 starting
+// one earlier, for the row's last block); the scatter-add adds zeros to the other 8, so each
+// value receives the same sum as before. Scalar loops otherwise (and for the remainder).
+#if defined(__AVX2__)
+inline __m256 even_lanes(__m256 a, __m256 b) {  // a0 a2 a4 a6 b0 b2 b4 b6
+  const __m256 t = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));  // a0 a2 b0 b2 | a4 a6 b4 b6
+  return _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(t), _MM_SHUFFLE(3, 1, 2, 0)));
+}
+inline __m256 odd_lanes(__m256 a, __m256 b) {
+  const __m256 t = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
+  return _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(t), _MM_SHUFFLE(3, 1, 2, 0)));
+}
+#endif
+
+// r points at the row's column 2q = 0 position (r[2q] is column 2q + offset of the image row);
+// [first, last] bounds the image row in r's index.
+template <typename T>
+void gather_stride2(const T* r, int64_t first, int64_t last, int lo, int hi, T* out) {
+  int q = lo;
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, float>) {
+    for (; q + 8 <= hi; q += 8) {
+      const int64_t i = 2 * int64_t(q);
+      if (i + 15 <= last) {
+        _mm256_storeu_ps(out + q, even_lanes(_mm256_loadu_ps(r + i), _mm256_loadu_ps(r + i + 8)));
+      } else if (i - 1 >= first) {
+        _mm256_storeu_ps(out + q, odd_lanes(_mm256_loadu_ps(r + i - 1), _mm256_loadu_ps(r + i + 7)));
+      } else {
+        break;
+      }
+    }
+  }
+#endif
+  for (; q < hi; ++q) out[q] = r[2 * int64_t(q)];
+}
+
+template <typename T>
+void scatter_add_stride2(const T* in, int64_t first, int64_t last, int lo, int hi, T* r) {
+  int q = lo;
+#if defined(__AVX2__)
+  if constexpr (std::is_same_v<T, float>) {
+    const __m256 z = _mm256_setzero_ps();
+    for (; q + 8 <= hi; q += 8) {
+      const int64_t i = 2 * int64_t(q);
+      const __m256 v = _mm256_loadu_ps(in + q);
+      // v interleaved with zeros: v0 0 v1 0 v2 0 v3 0 | v4 0 ... (and 0 v0 0 v1 ... for odd lanes).
+      const __m256 lo4 = _mm256_unpacklo_ps(v, z), hi4 = _mm256_unpackhi_ps(v, z);  // v0 0 v1 0 v4 0 v5 0 | ...
+      __m256 a = _mm256_permute2f128_ps(lo4, hi4, 0x20), b = _mm256_permute2f128_ps(lo4, hi4, 0x31);
+      int64_t at;
+      if (i + 15 <= last) {
+        at = i;
+      } else if (i - 1 >= first) {
+        at = i - 1;  // v in the odd lanes: shift the interleaved pair up by one lane
+        const __m256i up = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
+        const __m256 a7 = _mm256_permutevar8x32_ps(a, up), b7 = _mm256_permutevar8x32_ps(b, up);
+        // a7 = a7' 0 v0 0 v1 0 v2 0 with a's last lane (0) in front; b7 = 0 v4 0 v5 ... with b's
+        // last lane (0) in front: exactly v shifted by one lane.
+        a = a7, b = b7;
+      } else {
+        break;
+      }
+      _mm256_storeu_ps(r + at, _mm256_add_ps(_mm256_loadu_ps(r + at), a));
+      _mm256_storeu_ps(r + at + 8, _mm256_add_ps(_mm256_loadu_ps(r + at + 8), b));
+    }
+  }
+#endif
+  for (; q < hi; ++q) r[2 * int64_t(q)] += in[q];
+}
+}  // namespace im2col_detail
+
 template <typename T>
 void im2col_rows(const ConvGeometry& g, const T* x, int oh0, int oh1, T* col, int64_t ld) {
   for (int c = 0; c < g.channels; ++c)
@@ -50,6 +128,8 @@ void im2col_rows(const ConvGeometry& g, const T* x, int oh0, int oh1, T* col, in
           std::fill(out, out + lo, T(0));
           if (g.stride == 1) {
             std::copy(xr + lo, xr + hi, out + lo);
+          } else if (g.stride == 2) {  // xr[k] is image column k - p + j: the row is xr[p - j, W - 1 + p - j]
+            im2col_detail::gather_stride2(xr, g.pad - j, int64_t(g.width) - 1 + g.pad - j, lo, hi, out);
           } else {
             for (int ow = lo; ow < hi; ++ow) out[ow] = xr[ow * g.stride];
           }
@@ -79,6 +159,8 @@ void col2im_add_rows(const ConvGeometry& g, const T* col, int64_t ld, int oh0, i
           T* xr = xc + int64_t(h) * g.width - g.pad + j;
           if (g.stride == 1) {
             for (int ow = lo; ow < hi; ++ow) xr[ow] += in[ow];
+          } else if (g.stride == 2) {
+            im2col_detail::scatter_add_stride2(in, g.pad - j, int64_t(g.width) - 1 + g.pad - j, lo, hi, xr);
           } else {
             for (int ow = lo; ow < hi; ++ow) xr[ow * g.stride] += in[ow];
           }
