@@ -106,6 +106,38 @@ void scatter_add_stride2(const T* in, int64_t first, int64_t last, int lo, int h
 #endif
   for (; q < hi; ++q) r[2 * int64_t(q)] += in[q];
 }
+
+// The three kernel columns of a 3x3, stride-2, pad-1 lowering added into one image row at once
+// (in0, in1, in2: the rows for j = 0, 1, 2 at one (c, i, oh); W image columns, OW = (W + 1) / 2
+// lowered ones): even column 2m gets in1[m]; odd column 2m + 1 gets in0[m + 1], then in2[m]. That
+// is the order of one j after the other, so each pixel gets the same sums as the generic loop,
+// with one read-modify-write of the row instead of three (and no store-to-load stalls between
+// them).
+inline void scatter_add_k3s2p1(const float* in0, const float* in1, const float* in2, int OW, int W, float* xr) {
+  int m = 0;
+#if defined(__AVX2__)
+  const __m256 z = _mm256_setzero_ps();
+  for (; 2 * m + 15 <= W - 1 && m + 8 <= OW; m += 8) {
+    const __m256 e = _mm256_loadu_ps(in1 + m), o2 = _mm256_loadu_ps(in2 + m);
+    __m256 o0 = _mm256_loadu_ps(in0 + m + 1);  // lane 7 is in0[m + 8]: past the row when m + 8 == OW
+    if (m + 8 == OW) o0 = _mm256_blend_ps(o0, z, 0x80);
+    const __m256 l1 = _mm256_unpacklo_ps(e, o0), h1 = _mm256_unpackhi_ps(e, o0);
+    const __m256 l2 = _mm256_unpacklo_ps(z, o2), h2 = _mm256_unpackhi_ps(z, o2);
+    float* r = xr + 2 * m;
+    const __m256 a = _mm256_add_ps(_mm256_loadu_ps(r), _mm256_permute2f128_ps(l1, h1, 0x20));
+    const __m256 b = _mm256_add_ps(_mm256_loadu_ps(r + 8), _mm256_permute2f128_ps(l1, h1, 0x31));
+    _mm256_storeu_ps(r, _mm256_add_ps(a, _mm256_permute2f128_ps(l2, h2, 0x20)));
+    _mm256_storeu_ps(r + 8, _mm256_add_ps(b, _mm256_permute2f128_ps(l2, h2, 0x31)));
+  }
+#endif
+  for (; m < OW; ++m) {
+    if (2 * m < W) xr[2 * m] += in1[m];
+    if (2 * m + 1 < W) {
+      if (m + 1 < OW) xr[2 * m + 1] += in0[m + 1];
+      xr[2 * m + 1] += in2[m];
+    }
+  }
+}
 }  // namespace im2col_detail
 
 template <typename T>
@@ -145,6 +177,24 @@ void im2col(const ConvGeometry& g, const T* x, T* col, int64_t ld) {
 
 template <typename T>
 void col2im_add_rows(const ConvGeometry& g, const T* col, int64_t ld, int oh0, int oh1, T* x) {
+  if constexpr (std::is_same_v<T, float>) {
+    // The stride-2 layers' geometry (3x3, pad 1; the whole lowered row): the kernel columns at once.
+    if (g.kernel == 3 && g.stride == 2 && g.pad == 1 && g.out_width == (g.width + 1) / 2) {
+      for (int c = 0; c < g.channels; ++c)
+        for (int i = 0; i < 3; ++i) {
+          const T* rows = col + int64_t(c) * 9 * ld + int64_t(i) * 3 * ld;
+          T* xc = x + int64_t(c) * g.height * g.width;
+          for (int oh = oh0; oh < oh1; ++oh) {
+            const int h = 2 * oh - 1 + i;
+            if (h < 0 || h >= g.height) continue;
+            const int64_t q = int64_t(oh - oh0) * g.out_width;
+            im2col_detail::scatter_add_k3s2p1(rows + q, rows + ld + q, rows + 2 * ld + q, g.out_width, g.width,
+                                              xc + int64_t(h) * g.width);
+          }
+        }
+      return;
+    }
+  }
   for (int c = 0; c < g.channels; ++c)
     for (int i = 0; i < g.kernel; ++i)
       for (int j = 0; j < g.kernel; ++j) {
