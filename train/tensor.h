@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstdlib>
 #include <initializer_list>
+#include <new>
 #include <ostream>
 #include <vector>
 
@@ -43,6 +45,29 @@ inline std::ostream& operator<<(std::ostream& os, const Shape& s) {
   for (int i = 0; i < s.rank; ++i) os << (i ? ", " : "") << s.dims[i];
   return os << ")";
 }
+
+// Tensor storage on 64-byte boundaries (a cache line; glibc's malloc gives 16), so that vector
+// loops over a tensor's rows start on a line and the non-temporal stores of the kernels that
+// stream a tensor out (they need 32-byte alignment) can be used.
+template <typename T>
+struct TensorAllocator {
+  using value_type = T;
+  static constexpr size_t kAlign = 64;
+  TensorAllocator() = default;
+  template <typename U>
+  TensorAllocator(const TensorAllocator<U>&) {}
+  T* allocate(size_t n) {
+    if (n > (size_t(1) << 40) / sizeof(T)) throw std::bad_array_new_length();  // 1 TiB: a size bug
+    void* p = std::aligned_alloc(kAlign, (n * sizeof(T) + kAlign - 1) / kAlign * kAlign);
+    if (!p) throw std::bad_alloc();
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, size_t) { std::free(p); }
+  template <typename U>
+  bool operator==(const TensorAllocator<U>&) const { return true; }
+  template <typename U>
+  bool operator!=(const TensorAllocator<U>&) const { return false; }
+};
 
 template <typename T>
 class TensorT {
@@ -89,7 +114,7 @@ class TensorT {
 
  private:
   Shape shape_;
-  std::vector<T> storage_;
+  std::vector<T, TensorAllocator<T>> storage_;
 };
 
 using Tensor = TensorT<float>;
