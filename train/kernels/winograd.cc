@@ -379,13 +379,35 @@ void transform_weights_lanes(const float* w, int64_t xi_stride, float* u) {  // 
 template <int m>
 void transform_weights(const WinogradGeometry& g, const float* W, float* U, int o0, int o1) {
   const int C = g.channels;
+#if defined(__AVX2__)
+  constexpr int kP = (m + 2) * (m + 2), kBlock = 32;
+  alignas(32) float stage[kP * kBlock];
+#endif
   for (int o = o0; o < o1; ++o) {
     const float* w = W + int64_t(o) * C * 9;
     float* u = U + int64_t(o) * C;
     int c = 0;
+#if defined(__AVX2__)
+    // Blocks of 32 channels staged in L1, then each plane's 128 bytes streamed out in full lines
+    // with non-temporal stores: the 25 (F(3x3, 3x3)) write streams of half lines, each store
+    // fetching its line first, had stalled on the stores. (U is 26 MB per residual conv, more
+    // than this CPU's L2 holds by far, so it is not read back from cache either way.) Needs U
+    // 32-byte aligned (Tensor storage is 64) and planes a multiple of 8 floats apart.
+    if ((reinterpret_cast<uintptr_t>(u) & 31) == 0 && (g.u_plane() & 7) == 0) {
+      for (; c + kBlock <= C; c += kBlock) {
+        for (int b = 0; b < kBlock; b += 8) transform_weights_lanes<m, 8>(w + (c + b) * 9, kBlock, stage + b);
+        for (int xi = 0; xi < kP; ++xi)
+          for (int b = 0; b < kBlock; b += 8)
+            _mm256_stream_ps(u + xi * g.u_plane() + c + b, _mm256_load_ps(stage + xi * kBlock + b));
+      }
+    }
+#endif
     for (; c + 8 <= C; c += 8) transform_weights_lanes<m, 8>(w + c * 9, g.u_plane(), u + c);
     for (; c < C; ++c) transform_weights_lanes<m, 1>(w + c * 9, g.u_plane(), u + c);
   }
+#if defined(__AVX2__)
+  _mm_sfence();
+#endif
 }
 
 template <int m, int L>
