@@ -52,8 +52,8 @@ inline __m256 odd_lanes(__m256 a, __m256 b) {
 }
 #endif
 
-// r points at the row's column 2q = 0 position (r[2q] is column 2q + offset of the image row);
-// [first, last] bounds the image row in r's index.
+// r[k] is the image row's column k + d for some offset d, and [first, last] the range of k that
+// lies inside the row; the caller keeps every r[2q] it asks for, q in [lo, hi), inside it.
 template <typename T>
 void gather_stride2(const T* r, int64_t first, int64_t last, int lo, int hi, T* out) {
   int q = lo;
@@ -83,19 +83,17 @@ void scatter_add_stride2(const T* in, int64_t first, int64_t last, int lo, int h
     for (; q + 8 <= hi; q += 8) {
       const int64_t i = 2 * int64_t(q);
       const __m256 v = _mm256_loadu_ps(in + q);
-      // v interleaved with zeros: v0 0 v1 0 v2 0 v3 0 | v4 0 ... (and 0 v0 0 v1 ... for odd lanes).
-      const __m256 lo4 = _mm256_unpacklo_ps(v, z), hi4 = _mm256_unpackhi_ps(v, z);  // v0 0 v1 0 v4 0 v5 0 | ...
+      // v interleaved with zeros: a = v0 0 v1 0 v2 0 v3 0, b = v4 0 v5 0 v6 0 v7 0.
+      const __m256 lo4 = _mm256_unpacklo_ps(v, z), hi4 = _mm256_unpackhi_ps(v, z);  // v0 0 v1 0 | v4 0 v5 0
       __m256 a = _mm256_permute2f128_ps(lo4, hi4, 0x20), b = _mm256_permute2f128_ps(lo4, hi4, 0x31);
       int64_t at;
       if (i + 15 <= last) {
         at = i;
       } else if (i - 1 >= first) {
-        at = i - 1;  // v in the odd lanes: shift the interleaved pair up by one lane
+        at = i - 1;  // v in the odd lanes: each vector rotated up by one lane, its last lane
+        // (a zero) to the front: 0 v0 0 v1 0 v2 0 v3 | 0 v4 0 v5 0 v6 0 v7.
         const __m256i up = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
-        const __m256 a7 = _mm256_permutevar8x32_ps(a, up), b7 = _mm256_permutevar8x32_ps(b, up);
-        // a7 = a7' 0 v0 0 v1 0 v2 0 with a's last lane (0) in front; b7 = 0 v4 0 v5 ... with b's
-        // last lane (0) in front: exactly v shifted by one lane.
-        a = a7, b = b7;
+        a = _mm256_permutevar8x32_ps(a, up), b = _mm256_permutevar8x32_ps(b, up);
       } else {
         break;
       }
