@@ -33,12 +33,16 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # Precompiled headers: parsing the standard library and Eigen (and GoogleTest in the test
 # binaries) was about half of every translation unit's compile time. tt_precompile(target [extra
 # headers]) gives a target its own precompiled header (one per target, so flags always match).
-set(TT_PCH_HEADERS <algorithm> <array> <cmath> <cstdint> <cstdio> <cstring> <filesystem> <fstream>
-    <functional> <map> <memory> <random> <sstream> <string> <vector> <Eigen/Core> <Eigen/Geometry>)
-function(tt_precompile target)
+set(TT_PCH_STD_HEADERS <algorithm> <array> <cmath> <cstdint> <cstdio> <cstring> <filesystem>
+    <fstream> <functional> <map> <memory> <random> <sstream> <string> <vector>)
+# tt_precompile_std: the standard headers only, for core/ and nn/, which do not use Eigen.
+function(tt_precompile_std target)
   if(TT_PCH)
-    target_precompile_headers(${target} PRIVATE ${TT_PCH_HEADERS} ${ARGN})
+    target_precompile_headers(${target} PRIVATE ${TT_PCH_STD_HEADERS} ${ARGN})
   endif()
+endfunction()
+function(tt_precompile target)
+  tt_precompile_std(${target} <Eigen/Core> <Eigen/Geometry> ${ARGN})
 endfunction()
 # Debian splits OpenCV; only core/imgproc/imgcodecs are installed (libopencv-dev would pull ~190
 # packages and is the only one shipping OpenCVConfig.cmake), so the target is declared here.
@@ -60,7 +64,9 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 set(TT_ASSET_CACHE "${CMAKE_SOURCE_DIR}/.cache/assets" CACHE PATH "Fetched asset cache")
 set(TT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Team shared/ folder with test assets")
 
+add_subdirectory(core)
 add_subdirectory(render)
+add_subdirectory(nn)
 add_subdirectory(dataset)
 add_subdirectory(train)
 add_subdirectory(cli)

@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "train/kernels/conv_primitive.h"
-#include "train/kernels/winograd.h"
-#include "train/layers/conv2d.h"
-#include "train/layers/conv_transpose2d.h"
-#include "train/rng.h"
+#include "core/rng.h"
+#include "nn/kernels/conv_primitive.h"
+#include "nn/kernels/winograd.h"
+#include "nn/layers/conv2d.h"
+#include "nn/layers/conv_transpose2d.h"
 
 using namespace transteleop;
 

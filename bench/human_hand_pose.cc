@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/human_hand_skinning.h"
 
 using namespace transteleop;

@@ -26,9 +26,9 @@
 #include <time.h>
 #include <vector>
 
+#include "core/error.h"
 #include "render/camera.h"
 #include "render/depth_renderer.h"
-#include "render/error.h"
 #include "render/hand_crop.h"
 #include "render/human_hand_skinning.h"
 #include "render/kinematics.h"

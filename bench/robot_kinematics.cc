@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"
 

@@ -24,10 +24,10 @@
 #include <string>
 #include <vector>
 
-#include "train/kernels/conv_primitive.h"
-#include "train/kernels/gemm.h"
+#include "nn/kernels/conv_primitive.h"
+#include "nn/kernels/gemm.h"
+#include "nn/net/transteleop_net.h"
 #include "train/losses/transteleop_loss.h"
-#include "train/model/transteleop_net.h"
 #include "train/optim/adam.h"
 
 using namespace transteleop;

@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
-#include "render/error.h"
-#include "render/text_match.h"
+#include "core/error.h"
+#include "core/text_match.h"
 
 namespace transteleop {
 

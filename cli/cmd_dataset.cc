@@ -7,13 +7,13 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "core/error.h"
+#include "core/text_match.h"
 #include "dataset/bighand_import.h"
 #include "dataset/dataset_config.h"
 #include "dataset/dataset_inspect.h"
 #include "dataset/generator.h"
 #include "render/depth_png.h"
-#include "render/error.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 namespace {

@@ -5,7 +5,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "render/error.h"
+#include "core/error.h"
 #include "train/loop/evaluate.h"
 
 namespace transteleop {

@@ -4,12 +4,12 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "render/error.h"
+#include "core/error.h"
+#include "core/text_match.h"
 #include "render/joint_values.h"
 #include "render/model_info.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 namespace {

@@ -6,6 +6,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "core/text_match.h"
 #include "render/depth_png.h"
 #include "render/depth_renderer.h"
 #include "render/human_hand_model.h"
@@ -15,7 +16,6 @@
 #include "render/render_config.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 namespace {

@@ -9,7 +9,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "render/error.h"
+#include "core/error.h"
 #include "train/loop/mpi_collective.h"
 #include "train/loop/trainer.h"
 

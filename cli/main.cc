@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "cli/commands.h"
-#include "render/error.h"
-#include "render/text_match.h"
+#include "core/error.h"
+#include "core/text_match.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-# dataset/: human pose sources, IK retargeting (Ceres), paired HDF5 shards, generation (issue 3).
+# dataset/ (on core/, render/): human pose sources, IK retargeting (Ceres), paired HDF5 shards, generation (issue 3).
 find_package(Ceres REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 file(GLOB_RECURSE TT_DATASET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
@@ -6,7 +6,7 @@ if(TT_DATASET_SOURCES)
   add_library(tt_dataset STATIC ${TT_DATASET_SOURCES})
   target_include_directories(tt_dataset PUBLIC ${CMAKE_SOURCE_DIR})
   target_include_directories(tt_dataset SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(tt_dataset PUBLIC tt_render Ceres::ceres ${HDF5_C_LIBRARIES} PRIVATE tt_warnings)
+  target_link_libraries(tt_dataset PUBLIC tt_render tt_core Ceres::ceres ${HDF5_C_LIBRARIES} PRIVATE tt_warnings)
   tt_precompile(tt_dataset)
 endif()
 

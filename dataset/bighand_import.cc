@@ -9,10 +9,10 @@
 #include <limits>
 #include <sstream>
 
+#include "core/error.h"
 #include "dataset/retarget_seeds.h"
 #include "dataset/robot_view.h"
 #include "render/depth_png.h"
-#include "render/error.h"
 #include "render/human_hand_model.h"
 #include "render/render_config.h"
 

@@ -6,8 +6,8 @@
 #include <fstream>
 #include <iterator>
 
+#include "core/error.h"
 #include "dataset/shard_format.h"
-#include "render/error.h"
 #include "render/render_config.h"
 
 namespace transteleop {

@@ -25,18 +25,18 @@
 //   robot_crop: {...}             # render/hand_crop.h KeypointCropOptions (output_size_px 96)
 //
 // Relative paths are relative to the config file's directory. Unknown keys are rejected with the
-// closest valid key (render/config_reader.h).
+// closest valid key (core/config_reader.h).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "core/config_reader.h"
 #include "dataset/pose_sampler.h"
 #include "dataset/retargeter.h"
 #include "dataset/robot_view.h"
 #include "dataset/shard_runner.h"
-#include "render/config_reader.h"
 #include "render/hand_crop.h"
 #include "render/sensor_noise.h"
 

@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "dataset/dataset_config.h"
 #include "dataset/shard_reader.h"
 #include "render/depth_png.h"
-#include "render/error.h"
 #include "render/shadow_builtin.h"
 
 namespace transteleop {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "dataset/progress.h"
+#include "core/progress.h"
 #include "dataset/sample.h"
 #include "dataset/shard_format.h"
 

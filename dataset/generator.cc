@@ -4,9 +4,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/error.h"
 #include "dataset/pose_sampler.h"
 #include "dataset/retarget_seeds.h"
-#include "render/error.h"
 #include "render/sensor_noise.h"
 
 namespace transteleop {

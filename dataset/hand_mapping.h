@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "render/config_reader.h"
+#include "core/config_reader.h"
 #include "render/human_hand_joints.h"
 #include "render/robot_model.h"
 

@@ -2,7 +2,7 @@
 
 #include <cstdlib>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 

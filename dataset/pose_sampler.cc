@@ -4,8 +4,8 @@
 #include <numbers>
 #include <random>
 
-#include "render/error.h"
-#include "render/text_match.h"
+#include "core/error.h"
+#include "core/text_match.h"
 
 namespace transteleop {
 namespace {

@@ -29,8 +29,8 @@
 #include <string>
 #include <vector>
 
+#include "core/config_reader.h"
 #include "render/camera.h"
-#include "render/config_reader.h"
 #include "render/hand_pose.h"
 
 namespace transteleop {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/joint_values.h"
 #include "render/kinematics.h"
 

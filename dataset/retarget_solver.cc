@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.h"
 #include "dataset/retarget_cost.h"
-#include "render/error.h"
 
 namespace transteleop {
 namespace {

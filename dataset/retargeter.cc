@@ -5,12 +5,12 @@
 #include <limits>
 #include <numeric>
 
+#include "core/error.h"
+#include "core/text_match.h"
 #include "dataset/retarget_cost.h"
 #include "dataset/retarget_parameters.h"
 #include "dataset/retarget_solver.h"
-#include "render/error.h"
 #include "render/kinematics.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 

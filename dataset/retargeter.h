@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
+#include "core/config_reader.h"
 #include "dataset/hand_mapping.h"
 #include "dataset/retarget_goals.h"
-#include "render/config_reader.h"
 #include "render/kinematics.h"
 #include "render/robot_model.h"
 

@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/robot_loader.h"
 
 namespace transteleop {

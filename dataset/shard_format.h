@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/crc32.h"
 #include "dataset/sample.h"
 
 namespace transteleop {
@@ -46,10 +47,6 @@ struct ShardField {
 // Every stored field of a Pair, in the canonical order (the checksum's byte order).
 std::span<const ShardField> shard_fields();
 inline constexpr const char* kShardChecksumField = "crc32";
-
-// CRC-32 (IEEE 802.3 polynomial, reflected, init and final xor 0xFFFFFFFF: the zlib / PNG CRC).
-// `crc` continues a previous call: crc32_update(crc32_update(0, a), b) = CRC of a then b.
-uint32_t crc32_update(uint32_t crc, const uint8_t* data, size_t size);
 
 // The packed bytes of a whole sample (all fields in table order) and their CRC-32.
 size_t packed_sample_bytes();

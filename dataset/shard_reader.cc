@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <vector>
 
+#include "core/error.h"
 #include "dataset/hdf5_util.h"
-#include "render/error.h"
 
 namespace transteleop {
 

@@ -9,8 +9,8 @@
 #include <optional>
 #include <thread>
 
+#include "core/error.h"
 #include "dataset/shard_reader.h"
-#include "render/error.h"
 
 namespace transteleop {
 

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "dataset/progress.h"
+#include "core/progress.h"
 #include "dataset/sample.h"
 #include "dataset/shard_format.h"
 #include "dataset/shard_writer.h"

@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <vector>
 
+#include "core/error.h"
 #include "dataset/hdf5_util.h"
-#include "render/error.h"
 
 namespace transteleop {
 

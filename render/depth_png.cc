@@ -7,8 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "render/depth_renderer.h"
-#include "render/error.h"
 
 namespace transteleop {
 

@@ -12,7 +12,7 @@
 #include <limits>
 #include <mutex>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

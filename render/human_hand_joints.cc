@@ -2,7 +2,7 @@
 
 #include <array>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

@@ -10,7 +10,7 @@
 #include <map>
 #include <optional>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

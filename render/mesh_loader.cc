@@ -7,7 +7,7 @@
 #include <assimp/Importer.hpp>
 #include <filesystem>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

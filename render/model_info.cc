@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/kinematics.h"
 #include "render/rpy.h"
 

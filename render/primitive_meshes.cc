@@ -4,7 +4,7 @@
 #include <numbers>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

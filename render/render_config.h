@@ -9,8 +9,8 @@
 //   robot_crop:     {output_size_px: 96, cube_size_mm: 250, ...} (KeypointCropOptions)
 #pragma once
 
+#include "core/config_reader.h"
 #include "render/camera.h"
-#include "render/config_reader.h"
 #include "render/hand_crop.h"
 #include "render/sensor_noise.h"
 

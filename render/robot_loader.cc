@@ -1,8 +1,8 @@
 #include "render/robot_loader.h"
 
-#include "render/error.h"
+#include "core/error.h"
+#include "core/text_match.h"
 #include "render/shadow_builtin.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 

@@ -4,7 +4,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

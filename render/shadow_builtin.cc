@@ -4,7 +4,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/joint_values.h"
 
 namespace transteleop {

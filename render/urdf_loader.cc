@@ -15,11 +15,11 @@
 #include <sstream>
 #include <tuple>
 
-#include "render/error.h"
+#include "core/error.h"
+#include "core/text_match.h"
 #include "render/mesh_loader.h"
 #include "render/package_resolver.h"
 #include "render/primitive_meshes.h"
-#include "render/text_match.h"
 
 namespace transteleop {
 namespace {

@@ -1,23 +1,25 @@
 #!/usr/bin/env bash
 # Sets up a Debian 12 machine for transteleop and builds it (Release, into build/).
-#   scripts/setup.sh [--asan] [--no-build]
+#   scripts/setup.sh [--asan] [--cli] [--no-build]
 # 1. installs the Debian packages the project needs (only the missing ones; idempotent),
 # 2. fetches the human hand mesh (WebXR generic-hand, MIT) from the npm registry into
 #    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256,
 # 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build of the tests and the
-#    CLI in build-asan/).
+#    CLI in build-asan/; --cli: only the transteleop command, which is all the demo runs).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
 asan=0
 build=1
+cli_only=0
 for arg in "$@"; do
   case "$arg" in
     --asan) asan=1 ;;
     --no-build) build=0 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
-    *) echo "setup.sh: unknown option '$arg' (valid: --asan, --no-build)" >&2; exit 2 ;;
+    --cli) cli_only=1 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown option '$arg' (valid: --asan, --cli, --no-build)" >&2; exit 2 ;;
   esac
 done
 
@@ -82,7 +84,8 @@ if ((build)); then
   say "building in $dir/"
   cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null || fail "cmake configure ($dir)"
   # The sanitizer build is for the tests: its benchmarks would measure the instrumentation.
-  targets=(); ((asan)) && targets=(render_tests dataset_tests train_tests transteleop)
+  targets=(); ((asan)) && targets=(core_tests nn_tests render_tests dataset_tests train_tests cli_tests transteleop)
+  ((cli_only)) && targets=(transteleop)
   ninja -C "$dir" "${targets[@]}" || fail "build ($dir)"
 fi
 say "done"

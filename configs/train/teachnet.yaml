@@ -1,6 +1,6 @@
 # TeachNet (REFERENCE.md §1 baselines): two unshared branches (human, robot), each a stem, three
 # stages and an FC head to a 128-d embedding and the 22 joints. Input 96 here (100 in the
-# release): the stages end at 512 x 3 x 3 (train/model/teachnet_branch.h).
+# release): the stages end at 512 x 3 x 3 (nn/net/teachnet_branch.h).
 model:
   kind: teachnet
   stem_channels: 64

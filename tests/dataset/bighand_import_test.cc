@@ -5,9 +5,9 @@
 #include <cmath>
 #include <fstream>
 
+#include "core/error.h"
 #include "dataset/retarget_seeds.h"
 #include "dataset/shard_reader.h"
-#include "render/error.h"
 #include "render/hand_crop.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"

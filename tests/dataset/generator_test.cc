@@ -8,9 +8,9 @@
 #include <fstream>
 #include <thread>
 
+#include "core/error.h"
 #include "dataset/shard_reader.h"
 #include "dataset/shard_runner.h"
-#include "render/error.h"
 #include "tests/dataset/test_pairs.h"
 
 namespace transteleop {

@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/error.h"
 #include "dataset/hand_mapping.h"
 #include "dataset/retargeter.h"
-#include "render/error.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
 

@@ -8,8 +8,8 @@
 #include <random>
 #include <set>
 
+#include "core/error.h"
 #include "dataset/pose_sampler.h"
-#include "render/error.h"
 #include "render/human_hand_skinning.h"
 
 namespace transteleop {

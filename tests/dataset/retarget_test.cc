@@ -9,13 +9,13 @@
 #include <cmath>
 #include <random>
 
+#include "core/config_reader.h"
+#include "core/error.h"
 #include "dataset/hand_mapping.h"
 #include "dataset/retarget_cost.h"
 #include "dataset/retarget_goals.h"
 #include "dataset/retarget_parameters.h"
 #include "dataset/retargeter.h"
-#include "render/config_reader.h"
-#include "render/error.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"

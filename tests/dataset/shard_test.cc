@@ -6,10 +6,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/error.h"
 #include "dataset/shard_format.h"
 #include "dataset/shard_reader.h"
 #include "dataset/shard_writer.h"
-#include "render/error.h"
 #include "tests/dataset/test_pairs.h"
 
 namespace transteleop {

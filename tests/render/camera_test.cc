@@ -6,7 +6,7 @@
 #include <limits>
 #include <random>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/human_hand_skinning.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"

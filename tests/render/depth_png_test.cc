@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/error.h"
 #include "render/depth_renderer.h"
-#include "render/error.h"
 
 namespace transteleop {
 namespace {

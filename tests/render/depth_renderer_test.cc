@@ -6,7 +6,7 @@
 #include <limits>
 #include <thread>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/primitive_meshes.h"
 
 namespace transteleop {

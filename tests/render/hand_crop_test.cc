@@ -6,8 +6,8 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "render/depth_renderer.h"
-#include "render/error.h"
 #include "render/primitive_meshes.h"
 
 namespace transteleop {

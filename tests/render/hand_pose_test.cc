@@ -7,7 +7,7 @@
 #include <set>
 #include <string>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

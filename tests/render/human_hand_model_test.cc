@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "tests/render/human_hand_test_support.h"
 
 namespace transteleop {

@@ -6,7 +6,7 @@
 #include <set>
 #include <string>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "tests/render/human_hand_test_support.h"
 
 namespace transteleop {

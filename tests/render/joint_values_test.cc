@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
 #include "render/urdf_loader.h"

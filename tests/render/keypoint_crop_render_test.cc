@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <random>
 
+#include "core/error.h"
 #include "render/camera.h"
 #include "render/depth_renderer.h"
 #include "render/hand_crop.h"
-#include "render/error.h"
 #include "render/kinematics.h"
 #include "render/primitive_meshes.h"
 #include "render/robot_loader.h"

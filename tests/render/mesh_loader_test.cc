@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/primitive_meshes.h"
 #include "tests/render/robot_test_support.h"
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "tests/render/robot_test_support.h"
 
 namespace transteleop {

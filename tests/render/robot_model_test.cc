@@ -8,7 +8,7 @@
 #include <limits>
 #include <numbers>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/package_resolver.h"
 #include "render/robot_loader.h"
 #include "render/urdf_loader.h"

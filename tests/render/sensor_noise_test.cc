@@ -6,7 +6,7 @@
 #include <cstring>
 #include <set>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <random>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "render/joint_values.h"
 #include "render/kinematics.h"
 #include "render/primitive_meshes.h"

@@ -5,8 +5,8 @@
 #include <cstring>
 #include <numbers>
 
+#include "core/error.h"
 #include "dataset/sample.h"
-#include "render/error.h"
 #include "train/data/seeding.h"
 
 namespace transteleop {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "train/tensor.h"
+#include "nn/tensor.h"
 
 namespace transteleop {
 

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "train/data/sample_order.h"
 
 namespace transteleop {

@@ -8,9 +8,9 @@
 #include <optional>
 #include <set>
 
+#include "core/error.h"
 #include "dataset/hdf5_util.h"
 #include "dataset/shard_reader.h"
-#include "render/error.h"
 
 namespace transteleop {
 

@@ -4,7 +4,7 @@
 #include <numeric>
 #include <utility>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "train/data/seeding.h"
 
 namespace transteleop {

@@ -10,8 +10,8 @@
 #include <map>
 #include <vector>
 
-#include "dataset/shard_format.h"
-#include "render/error.h"
+#include "core/crc32.h"
+#include "core/error.h"
 
 namespace transteleop {
 

@@ -4,14 +4,14 @@
 #include <cstdio>
 #include <thread>
 
-#include "render/error.h"
+#include "core/error.h"
+#include "core/thread_pool.h"
 #include "render/shadow_builtin.h"
 #include "train/data/batch_loader.h"
 #include "train/data/pair_dataset.h"
 #include "train/loop/checkpoint.h"
 #include "train/loop/train_config.h"
 #include "train/loop/val_metrics.h"
-#include "train/thread_pool.h"
 
 namespace transteleop {
 

@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <cstdlib>
 
-#include "render/error.h"
+#include "core/error.h"
 
 namespace transteleop {
 

@@ -7,7 +7,7 @@
 
 #include <memory>
 
-#include "train/collective.h"
+#include "nn/collective.h"
 
 namespace transteleop {
 

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "render/config_reader.h"
+#include "core/config_reader.h"
 
 namespace transteleop {
 

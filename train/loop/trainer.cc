@@ -12,16 +12,16 @@
 #include <thread>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
+#include "core/thread_pool.h"
+#include "nn/kernels/gemm.h"
 #include "train/data/batch_loader.h"
 #include "train/data/pair_dataset.h"
-#include "train/kernels/gemm.h"
 #include "train/loop/checkpoint.h"
 #include "train/loop/loss_curve.h"
 #include "train/loop/train_config.h"
 #include "train/loop/val_metrics.h"
 #include "train/model/model.h"
-#include "train/thread_pool.h"
 
 namespace transteleop {
 

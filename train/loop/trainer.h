@@ -23,7 +23,7 @@
 #include <cstdio>
 #include <string>
 
-#include "train/collective.h"
+#include "nn/collective.h"
 
 namespace transteleop {
 

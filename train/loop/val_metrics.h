@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "train/tensor.h"
+#include "nn/tensor.h"
 
 namespace transteleop {
 

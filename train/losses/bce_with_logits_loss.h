@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "train/tensor.h"
+#include "nn/tensor.h"
 
 namespace transteleop {
 

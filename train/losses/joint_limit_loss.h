@@ -5,7 +5,7 @@
 // (0 inside the limits, -1/N below, +1/N above).
 #pragma once
 
-#include "train/tensor.h"
+#include "nn/tensor.h"
 
 namespace transteleop {
 

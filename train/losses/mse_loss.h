@@ -2,7 +2,7 @@
 // (L_joint: pred and target are (N, 22) joint angles in rad). Writes dL/dpred when not null.
 #pragma once
 
-#include "train/tensor.h"
+#include "nn/tensor.h"
 
 namespace transteleop {
 

@@ -2,9 +2,9 @@
 // L_recon the keypoint-weighted reconstruction loss and L_joint the MSE over the joints.
 #pragma once
 
+#include "nn/tensor.h"
 #include "train/losses/mse_loss.h"
 #include "train/losses/reconstruction_loss.h"
-#include "train/tensor.h"
 
 namespace transteleop {
 

@@ -1,8 +1,9 @@
 #include "train/model/ganteleop_model.h"
 
-#include "train/layers/tensor_ops.h"
+#include "nn/layers/tensor_ops.h"
 #include "train/losses/bce_with_logits_loss.h"
 #include "train/losses/transteleop_loss.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 
@@ -16,7 +17,7 @@ GanteleopModel::GanteleopModel(const ModelConfig& config)
     : config_(config),
       gen_(config.net),
       disc_(config.discriminator, config.discriminator.conditional ? 2 : 1),
-      joint_map_(JointOutputMap::release(config.joint_output)) {
+      joint_map_(release_joint_map(config.joint_output)) {
   TT_CHECK(config.net.decoder, "GANteleop's generator needs its decoder");
   // Prefixed as in params(), so the two optimizers' state names are distinct.
   append_params("gen.", gen_.params(), &g_params_);

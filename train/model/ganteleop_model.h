@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
+#include "nn/net/patch_discriminator.h"
+#include "nn/net/transteleop_net.h"
 #include "train/model/model.h"
 #include "train/model/model_config.h"
-#include "train/model/patch_discriminator.h"
-#include "train/model/transteleop_net.h"
 
 namespace transteleop {
 

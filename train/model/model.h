@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "core/rng.h"
+#include "nn/exec_context.h"
+#include "nn/param.h"
 #include "train/data/batch.h"
-#include "train/exec_context.h"
 #include "train/optim/optimizer.h"
-#include "train/param.h"
-#include "train/rng.h"
 
 namespace transteleop {
 

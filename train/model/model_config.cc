@@ -2,8 +2,8 @@
 
 #include <utility>
 
-#include "render/config_reader.h"
-#include "render/text_match.h"
+#include "core/config_reader.h"
+#include "core/text_match.h"
 
 namespace transteleop {
 

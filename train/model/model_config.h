@@ -14,9 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "nn/net/joint_output.h"
+#include "nn/net/patch_discriminator.h"
+#include "nn/net/teachnet_branch.h"
+#include "nn/net/transteleop_net.h"
 #include "train/losses/reconstruction_loss.h"
-#include "train/model/joint_output.h"
-#include "train/model/transteleop_net.h"
 #include "train/optim/adam.h"
 #include "train/optim/sgd.h"
 #include "train/optim/step_lr.h"
@@ -28,23 +30,6 @@ class Model;
 
 enum class ModelKind { kTransteleop, kRobotonly, kTeachNet, kGanteleop };
 const char* model_kind_name(ModelKind kind);  // "transteleop", ...
-
-// TeachNet (REFERENCE.md §1), per branch: stem Conv7 s2 (stem_channels) BN ReLU MaxPool3 s2;
-// one stage per entry of stage_channels; FC widths (BN ReLU each), the last is the embedding.
-struct TeachNetConfig {
-  int image_size = 96;
-  int joints = 22;
-  int stem_channels = 64;
-  std::vector<int> stage_channels = {128, 256, 512};
-  std::vector<int> fc_widths = {512, 256, 128};
-};
-
-// The PatchGAN discriminator (REFERENCE.md §1, the release's ndf 32, 2 layers).
-struct PatchDiscriminatorConfig {
-  int channels = 32;         // ndf: the first conv's width, doubled per layer (max 8x)
-  int layers = 2;            // pix2pix's n_layers: L - 1 strided BN layers, then a stride-1 one
-  bool conditional = false;  // true: D sees (human, robot) stacked (pix2pix); the release: robot only
-};
 
 struct LossConfig {
   // Transteleop, Robotonly, GANteleop's generator: L = recon * L_recon + joint * L_joint.

@@ -1,6 +1,7 @@
 #include "train/model/robotonly_model.h"
 
 #include "train/losses/mse_loss.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 
@@ -14,7 +15,7 @@ TransteleopConfig without_decoder(TransteleopConfig c) {
 RobotonlyModel::RobotonlyModel(const ModelConfig& config)
     : config_(config),
       net_(without_decoder(config.net)),
-      joint_map_(JointOutputMap::release(config.joint_output)) {
+      joint_map_(release_joint_map(config.joint_output)) {
   TT_CHECK(net_.config().joints == joint_map_.joints(), "joint count ", net_.config().joints);
   params_ = net_.params();
   optimizer_ = config.optimizer.make(params_);

@@ -2,6 +2,7 @@
 
 #include "train/losses/joint_limit_loss.h"
 #include "train/losses/mse_loss.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 
@@ -22,7 +23,7 @@ TeachNetModel::TeachNetModel(const ModelConfig& config)
     : config_(config),
       human_(with_joints(config.teachnet, 22)),
       robot_(with_joints(config.teachnet, 22)),
-      joint_map_(JointOutputMap::release(config.joint_output)) {
+      joint_map_(release_joint_map(config.joint_output)) {
   append_params("human.", human_.params(), &params_);
   append_params("robot.", robot_.params(), &params_);
   optimizer_ = config.optimizer.make(params_);

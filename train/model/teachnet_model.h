@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "nn/net/teachnet_branch.h"
 #include "train/model/model.h"
 #include "train/model/model_config.h"
-#include "train/model/teachnet_branch.h"
 
 namespace transteleop {
 

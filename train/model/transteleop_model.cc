@@ -1,11 +1,12 @@
 #include "train/model/transteleop_model.h"
 
 #include "train/losses/transteleop_loss.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 
 TransteleopModel::TransteleopModel(const ModelConfig& config)
-    : config_(config), net_(config.net), joint_map_(JointOutputMap::release(config.joint_output)) {
+    : config_(config), net_(config.net), joint_map_(release_joint_map(config.joint_output)) {
   TT_CHECK(config.net.decoder, "Transteleop needs its decoder");
   TT_CHECK(net_.config().joints == joint_map_.joints(), "joint count ", net_.config().joints);
   params_ = net_.params();

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "nn/net/transteleop_net.h"
 #include "train/model/model.h"
 #include "train/model/model_config.h"
-#include "train/model/transteleop_net.h"
 
 namespace transteleop {
 

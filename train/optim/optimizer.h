@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "train/param.h"
-#include "train/thread_pool.h"
+#include "core/thread_pool.h"
+#include "nn/param.h"
 
 namespace transteleop {
 

@@ -3,9 +3,9 @@
 
 #include <vector>
 
+#include "core/thread_pool.h"
+#include "nn/param.h"
 #include "train/optim/optimizer.h"
-#include "train/param.h"
-#include "train/thread_pool.h"
 
 namespace transteleop {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "render/error.h"
+#include "core/error.h"
 #include "tests/train/data/data_test_util.h"
 #include "train/data/sample_order.h"
 

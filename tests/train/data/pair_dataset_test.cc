@@ -5,8 +5,8 @@
 #include <cstring>
 #include <filesystem>
 
+#include "core/error.h"
 #include "dataset/shard_reader.h"
-#include "render/error.h"
 #include "tests/train/data/data_test_util.h"
 
 namespace transteleop {

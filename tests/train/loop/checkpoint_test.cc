@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "render/config_reader.h"
+#include "core/config_reader.h"
 #include "tests/train/loop/loop_test_util.h"
 #include "train/loop/train_config.h"
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "tests/train/grad_check.h"
+#include "tests/nn/grad_check.h"
 #include "train/losses/bce_with_logits_loss.h"
 #include "train/losses/joint_limit_loss.h"
 #include "train/losses/mse_loss.h"

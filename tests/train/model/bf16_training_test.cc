@@ -5,10 +5,10 @@
 
 #include <cmath>
 
-#include "train/init.h"
-#include "train/layers/tensor_ops.h"
+#include "nn/init.h"
+#include "nn/layers/tensor_ops.h"
+#include "nn/net/blocks.h"
 #include "train/losses/mse_loss.h"
-#include "train/model/blocks.h"
 #include "train/optim/adam.h"
 
 namespace transteleop {

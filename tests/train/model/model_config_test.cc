@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "render/config_reader.h"
+#include "core/config_reader.h"
 
 namespace transteleop {
 namespace {

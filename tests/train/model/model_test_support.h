@@ -11,6 +11,7 @@
 #include "train/data/batch.h"
 #include "train/model/model.h"
 #include "train/model/model_config.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop::testing {
 
@@ -22,7 +23,7 @@ inline Batch random_batch(int N, Rng* rng) {
   b.robot.resize({N, 1, 96, 96});
   b.alpha.resize({N, 1, 96, 96});
   b.joints.resize({N, 22});
-  const JointOutputMap limits = JointOutputMap::release(JointOutput::kNormalized);
+  const JointOutputMap limits = release_joint_map(JointOutput::kNormalized);
   for (int n = 0; n < N; ++n) {
     const double cx = rng->uniform(30, 66), cy = rng->uniform(30, 66), r = rng->uniform(15, 30);
     for (int y = 0; y < 96; ++y)

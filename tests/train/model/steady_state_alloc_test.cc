@@ -14,8 +14,8 @@
 #include <cstring>
 #include <new>
 
+#include "nn/net/transteleop_net.h"
 #include "train/losses/transteleop_loss.h"
-#include "train/model/transteleop_net.h"
 #include "train/optim/adam.h"
 
 namespace {

@@ -5,8 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/train/grad_check.h"
+#include "tests/nn/grad_check.h"
 #include "tests/train/model/model_test_support.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 namespace {
@@ -131,7 +132,7 @@ TEST(TeachNetTest, JointLimitTermCountsBothBranches) {
     if (p.name.ends_with("head.bias")) p.value->fill(5.f);  // every angle 5 rad: above all limits
     else if (p.name.ends_with("head.weight")) p.value->zero();
   const Batch batch = testing::random_batch(2, &rng);
-  const JointOutputMap m = JointOutputMap::release(JointOutput::kRadians);
+  const JointOutputMap m = release_joint_map(JointOutput::kRadians);
   double excess = 0;
   for (int j = 0; j < 22; ++j) excess += 5.0 - m.upper_rad[j];
   ThreadPool pool(2);
@@ -155,7 +156,7 @@ TEST(TeachNetTest, JointLimitGradientThroughTheOutputMapping) {
       if (p.name.ends_with("head.bias")) p.value->fill(5.f);
       else if (p.name.ends_with("head.weight")) p.value->zero();
     const Batch batch = testing::random_batch(3, &rng);
-    const JointOutputMap m = JointOutputMap::release(mode);
+    const JointOutputMap m = release_joint_map(mode);
     ThreadPool pool(2);
     ExecContext ctx(&pool);
     int checked = 0;

@@ -7,8 +7,8 @@
 #include <map>
 #include <string>
 
-#include "render/error.h"
-#include "train/tensor.h"
+#include "core/error.h"
+#include "nn/tensor.h"
 
 namespace transteleop::testing {
 

@@ -4,9 +4,10 @@
 
 #include <gtest/gtest.h>
 
-#include "render/config_reader.h"
+#include "core/config_reader.h"
 #include "tests/train/model/model_test_support.h"
 #include "train/losses/mse_loss.h"
+#include "train/model/release_joint_map.h"
 
 namespace transteleop {
 namespace {
@@ -73,7 +74,7 @@ TEST(TransteleopModelTest, PredictsRadiansThroughTheReleaseMapping) {
     theta.copy_from(model.predict_joints(ctx, batch));
     Rng unused(0);
     const Tensor& out = *model.net().forward(ctx, batch.human, &unused).joints;
-    const JointOutputMap m = JointOutputMap::release(JointOutput::kNormalized);
+    const JointOutputMap m = release_joint_map(JointOutput::kNormalized);
     for (int n = 0; n < 3; ++n)
       for (int j = 0; j < 22; ++j) {
         const float o = out[n * 22 + j];
@@ -84,7 +85,7 @@ TEST(TransteleopModelTest, PredictsRadiansThroughTheReleaseMapping) {
       }
   }
   // The release limits: THJ5 (index 17) spans [-1.047, 1.047], LFJ5 (index 4) [0, 0.785].
-  const JointOutputMap m = JointOutputMap::release(JointOutput::kNormalized);
+  const JointOutputMap m = release_joint_map(JointOutput::kNormalized);
   EXPECT_FLOAT_EQ(m.lower_rad[17], -1.047f);
   EXPECT_FLOAT_EQ(m.upper_rad[4], 0.785f);
   Tensor t({1, 22}), back, out;
@@ -105,7 +106,7 @@ TEST(TransteleopModelTest, NormalizedJointLossIsOnNormalisedValues) {
   for (auto& p : model.params())
     if (p.name.rfind("joint.fc2.", 0) == 0) p.value->zero();
   const Batch batch = testing::random_batch(2, &rng);
-  const JointOutputMap m = JointOutputMap::release(JointOutput::kNormalized);
+  const JointOutputMap m = release_joint_map(JointOutput::kNormalized);
   Tensor normalised, zeros({2, 22}), lower({2, 22});
   m.to_output(batch.joints, &normalised);
   zeros.zero();

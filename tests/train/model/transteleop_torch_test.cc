@@ -20,9 +20,9 @@
 #include <filesystem>
 #include <map>
 
+#include "nn/net/transteleop_net.h"
 #include "tests/train/model/tensor_file.h"
 #include "train/losses/transteleop_loss.h"
-#include "train/model/transteleop_net.h"
 
 namespace transteleop {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "train/init.h"
+#include "nn/init.h"
 #include "train/optim/adam.h"
 #include "train/optim/sgd.h"
 #include "train/optim/step_lr.h"

@@ -1,0 +1,128 @@
+// The oneDNN primitive path shared by Conv2d and ConvTranspose2d (conv_primitive.h holds the
+// primitives; the layer's shape decides which kind they are): each thread runs its chunk of
+// images (Winograd layers: one whole-batch call on an OpenMP team, below), the bias is added per
+// output channel, and the weight (and bias) gradients are reduced over the threads in thread
+// order (weight_grad_reduce.h), so results are deterministic.
+// Layer: Conv2dT<float> or ConvTranspose2dT<float> (W, b, dW, db, has_bias, out_channels and a
+// Cache with W_prim, the weights in the primitive's layout).
+#pragma once
+
+#include "nn/exec_context.h"
+#include "nn/kernels/conv_primitive.h"
+#include "nn/layers/weight_grad_reduce.h"
+#include "nn/tensor.h"
+
+namespace transteleop {
+
+// Winograd layers run as one whole-batch oneDNN call on an OpenMP team of the pool's size instead
+// of one call per thread on its share of the batch: measured 1.3x on the residual convs (512 ->
+// 512, 8x8, batch 32, 2 threads: 34 vs 45 ms for forward + both backward passes), because the
+// team shares the weight transforms that every batch-split thread would redo. The pool's own
+// threads sleep meanwhile. The direct kernels measured slower this way over the whole compact
+// step (29.9 vs 33.3 img/s), so they keep the batch split. Returns the whole-batch shape in *w
+// when this applies.
+inline bool whole_batch_call(const ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w) {
+  const int threads = ctx.pool->num_threads();
+  if (threads <= 1 || !s.winograd || s.n < 2 * threads) return false;
+  *w = s;
+  w->omp_threads = threads;
+  return conv_primitive_is_winograd(*w);
+}
+
+// Whether a primitive layer's backward runs on the primitives (see ExecContext::conv_backward).
+inline bool backward_on_primitives(const ExecContext& ctx, const ConvPrimitiveShape& s) {
+  switch (ctx.conv_backward) {
+    case ExecContext::ConvBackward::kPrimitives: return true;
+    case ExecContext::ConvBackward::kGemm: return false;
+    case ExecContext::ConvBackward::kAuto: break;
+  }
+  return conv_primitive_backward_preferred(s);
+}
+
+template <typename Layer>
+void add_bias(ExecContext& ctx, const Layer& L, int64_t n, int64_t hw, float* y) {
+  if (!L.has_bias) return;
+  ctx.pool->parallel_for(n * L.out_channels, [&](int64_t b, int64_t e, int) {
+    for (int64_t r = b; r < e; ++r) {
+      const float bias = L.b[int(r % L.out_channels)];
+      float* row = y + r * hw;
+      for (int64_t p = 0; p < hw; ++p) row[p] += bias;
+    }
+  });
+}
+
+// The adjoint of add_bias: db[o] += the sum of dy's (n, o) rows of hw values, split over the
+// channels (each channel's sum in image order, whatever the thread count).
+template <typename Layer>
+void add_bias_grad(ExecContext& ctx, Layer& L, int64_t n, int64_t hw, const float* dy) {
+  if (!L.has_bias) return;
+  ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
+    for (int64_t o = o0; o < o1; ++o) {
+      float sum = 0.f;
+      for (int64_t img = 0; img < n; ++img) {
+        const float* row = dy + (img * L.out_channels + o) * hw;
+        for (int64_t p = 0; p < hw; ++p) sum += row[p];
+      }
+      L.db[int(o)] += sum;
+    }
+  });
+}
+
+template <typename Layer>
+void forward_primitive(ExecContext& ctx, const Layer& L, ConvPrimitiveShape s, const Tensor& x, Tensor* y,
+                       typename Layer::Cache* c) {
+  const Shape xs = x.shape(), ys = y->shape();
+  const int64_t x_img = int64_t(xs[1]) * xs[2] * xs[3], hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
+  conv_primitive_prepare_weights(s, ctx.pool->num_threads(), L.W.data(), &c->W_prim, backward_on_primitives(ctx, s));
+  ConvPrimitiveShape whole;
+  if (whole_batch_call(ctx, s, &whole)) {
+    conv_primitive_forward(whole, x.data(), c->W_prim, y->data());
+    return add_bias(ctx, L, xs[0], hw, y->data());
+  }
+  ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int) {
+    ConvPrimitiveShape sc = s;
+    sc.n = int(n1 - n0);
+    conv_primitive_forward(sc, x.data() + n0 * x_img, c->W_prim, y->data() + n0 * y_img);
+    if (L.has_bias)
+      for (int64_t n = n0; n < n1; ++n)
+        for (int o = 0; o < L.out_channels; ++o) {
+          float* row = y->data() + n * y_img + o * hw;
+          for (int64_t p = 0; p < hw; ++p) row[p] += L.b[o];
+        }
+  });
+}
+
+template <typename Layer>
+void backward_primitive(ExecContext& ctx, Layer& L, ConvPrimitiveShape s, const Tensor& x, const Tensor& dy,
+                        const typename Layer::Cache& c, Tensor* dx) {
+  const Shape xs = x.shape(), ys = dy.shape();
+  const int64_t x_img = int64_t(xs[1]) * xs[2] * xs[3], hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
+  if (dx) dx->resize(xs);
+  WeightGradReduce reduce(ctx, L.W.size(), L.has_bias ? L.out_channels : 0);
+  ConvPrimitiveShape whole;
+  if (whole_batch_call(ctx, s, &whole)) {
+    reduce.beta_for(0);  // part 0 holds the whole gradient
+    conv_primitive_backward(whole, x.data(), dy.data(), c.W_prim, reduce.weight_part(0),
+                            dx ? dx->data() : nullptr);
+    if (float* db = reduce.bias_part(0))
+      for (int64_t n = 0; n < xs[0]; ++n)
+        for (int o = 0; o < L.out_channels; ++o)
+          for (int64_t p = 0; p < hw; ++p) db[o] += dy[n * y_img + o * hw + p];
+    return reduce.add_into(&L.dW, L.has_bias ? &L.db : nullptr);
+  }
+  ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int t) {
+    ConvPrimitiveShape sc = s;
+    sc.n = int(n1 - n0);
+    const float* dyc = dy.data() + n0 * y_img;
+    reduce.beta_for(t);  // the part is overwritten (written once per thread)
+    conv_primitive_backward(sc, x.data() + n0 * x_img, dyc, c.W_prim, reduce.weight_part(t),
+                            dx ? dx->data() + n0 * x_img : nullptr);
+    if (float* db_t = reduce.bias_part(t))
+      for (int64_t n = 0; n < n1 - n0; ++n)
+        for (int o = 0; o < L.out_channels; ++o)
+          for (int64_t p = 0; p < hw; ++p) db_t[o] += dyc[n * y_img + o * hw + p];
+  });
+  reduce.add_into(&L.dW, L.has_bias ? &L.db : nullptr);
+}
+
+}  // namespace transteleop
