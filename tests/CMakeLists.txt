@@ -29,3 +29,9 @@ tt_test_binary(train_tests train tt_train)
 add_dependencies(train_tests transteleop)
 tt_test_binary(cli_tests cli tt_cli)
 
+
+# The folder layering (scripts/check_layers.py): fails when a folder includes one above it or a
+# sideways peer; the self-test proves the check reports planted breaks.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME LayeringCheck COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
+add_test(NAME LayeringCheckSelfTest COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --self-test)
