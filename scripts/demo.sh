@@ -11,7 +11,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
-scripts/setup.sh
+scripts/setup.sh --cli
 out=out/demo
 build/bin/transteleop dataset generate --config configs/dataset/demo.yaml --out "$out/dataset" \
   --threads "$(nproc)" "$@"
