@@ -41,7 +41,7 @@ struct LayerShape {
   bool transposed;
 };
 
-// The compact (and paper) variant's stride-2 layers, REFERENCE.md §1.
+// The compact (and paper) variant's stride-2 layers, docs/paper_facts.md §1.
 const LayerShape kLayers[] = {{32, 64, 96, false},  {64, 128, 48, false}, {128, 256, 24, false},
                               {256, 512, 12, false}, {512, 256, 6, true},  {256, 128, 12, true},
                               {128, 64, 24, true},   {64, 32, 48, true}};

@@ -1,4 +1,4 @@
-// From 21 human keypoints to the retargeting goals in the robot's palm frame (REFERENCE.md
+// From 21 human keypoints to the retargeting goals in the robot's palm frame (docs/paper_facts.md
 // section 4: the human keypoints are rescaled to the robot's link lengths in a wrist frame built
 // from the palm).
 //

@@ -1,4 +1,4 @@
-// IK retargeting of human keypoints to a robot hand, solved with Ceres (BioIK's goals, REFERENCE.md
+// IK retargeting of human keypoints to a robot hand, solved with Ceres (BioIK's goals, docs/paper_facts.md
 // section 4): goals from retarget_goals.h, objective from retarget_cost.h, joint limits as Ceres
 // parameter bounds and the J1 <= J2 coupling built into the parameters (retarget_parameters.h),
 // the capsule self-collision penalty in a second solve when the first solution collides, a warm
@@ -62,7 +62,7 @@ RetargetOptions read_retarget_options(ConfigReader reader);
 struct RetargetResult {
   Eigen::VectorXd q;           // (n_dof) model order; fixed joints at their values
   Eigen::VectorXd joints_rad;  // (output size) mapping.output_joint_names order (Shadow: the 22
-                               //  joints of REFERENCE.md section 3)
+                               //  joints of docs/paper_facts.md section 3)
   // Per goal (Retargeter::goal_names() order: every finger's position goals, then its direction
   // goals): the unweighted error, metres for positions, |d - d*| (unitless) for directions.
   std::vector<double> goal_errors;

@@ -45,7 +45,7 @@ std::shared_ptr<RobotPairModels> load_robot_pair_models(
   if (m.output_joint_names.size() != size_t(kPairNumJoints))
     throw Error(str("mapping '", m.source, "' gives ", m.output_joint_names.size(),
                     " output joints; the pair format stores ", kPairNumJoints,
-                    " (REFERENCE.md section 3 order): list exactly 22 joints in output_joints"));
+                    " (docs/paper_facts.md section 3 order): list exactly 22 joints in output_joints"));
   auto require_mapped = [&](BigHandKeypoint k) {
     const int index = static_cast<int>(k);
     if (index >= int(m.keypoints.size()) || m.keypoints[index].link < 0)

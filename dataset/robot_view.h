@@ -6,7 +6,7 @@
 //
 // The keypoints are the mapping's robot points of BigHand Wrist and, per finger (TH FF MF RF LF),
 // TIP, PIP, MCP (for the Shadow hand: rh_wrist, rh_thtip, rh_thmiddle, rh_thproximal, rh_fftip,
-// rh_ffmiddle, rh_ffproximal, ...: the 16 keypoints of REFERENCE.md section 4). All 16 choose the
+// rh_ffmiddle, rh_ffproximal, ...: the 16 keypoints of docs/paper_facts.md section 4). All 16 choose the
 // crop box; the 15 without the wrist are stored (Pair::robot_keypoints_px).
 //
 // Model/data split: RobotPairModels is loaded once and shared read-only; a RobotViewMaker (a

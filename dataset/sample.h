@@ -5,7 +5,7 @@
 // A Pair holds exactly what a shard stores (shard_format.h), in the stored element types, so a
 // write + read round trip gives back the same values bit for bit.
 //
-// The alpha map of REFERENCE.md section 2 (the per-pixel weight of the reconstruction loss) is a
+// The alpha map of docs/paper_facts.md section 2 (the per-pixel weight of the reconstruction loss) is a
 // function of the 15 robot keypoints; alpha_map() computes it (the trainer calls it too).
 #pragma once
 
@@ -19,7 +19,7 @@
 namespace transteleop {
 
 inline constexpr int kPairCropSizePx = 96;       // both crops are (96, 96)
-inline constexpr int kPairNumJoints = 22;        // REFERENCE.md section 3 order
+inline constexpr int kPairNumJoints = 22;        // docs/paper_facts.md section 3 order
 inline constexpr int kPairNumRobotKeypoints = 15;  // TH FF MF RF LF x tip, middle, proximal
 inline constexpr int kPairNumHumanKeypoints = 21;  // BigHand order (human_hand_joints.h)
 inline constexpr int kPairNumHandAngles = 20;      // HandPose::angles_rad (hand_pose.h)
@@ -41,7 +41,7 @@ struct Pair {
   // Robot depth crop from the frontal camera, (96, 96), same encoding.
   cv::Mat1f robot_crop;
 
-  // The robot's 22 finger joints (REFERENCE.md section 3 order), rad.
+  // The robot's 22 finger joints (docs/paper_facts.md section 3 order), rad.
   std::array<float, kPairNumJoints> joints_rad{};
   // The 15 robot keypoints (TH FF MF RF LF, each tip, middle, proximal; the wrist dropped) in
   // robot-crop pixel coordinates (u = column, v = row; OpenCV convention: pixel (u, v) is centred
@@ -59,7 +59,7 @@ struct Pair {
   Eigen::Isometry3d T_world_wrist = Eigen::Isometry3d::Identity();
 
   // The two cameras (optical frames, render/camera.h). The human and the robot worlds are two
-  // different worlds: the robot's has the forearm at the origin pointing up (REFERENCE.md
+  // different worlds: the robot's has the forearm at the origin pointing up (docs/paper_facts.md
   // section 4); the human's is the hand model's world (for recordings: the camera frame itself).
   Eigen::Isometry3d T_world_human_camera = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_world_robot_camera = Eigen::Isometry3d::Identity();
@@ -88,7 +88,7 @@ Pair make_empty_pair();
 // TT_CHECKs (programmer error) that the crops are (96, 96), continuous, and the frame name fits.
 void check_pair_shape(const Pair& pair);
 
-// The reconstruction-loss weight map of REFERENCE.md section 2, (96, 96) in [0, 1]:
+// The reconstruction-loss weight map of docs/paper_facts.md section 2, (96, 96) in [0, 1]:
 // each keypoint is rounded to the nearest pixel and, with its 8 neighbours (+-1 px), clipped to the
 // image (coordinates clamped into [0, 95]), giving 135 points; for each pixel, d = Euclidean
 // distance (pixels) to the nearest of those points and alpha = 1 - d / max_over_image(d).

@@ -71,7 +71,7 @@ const std::vector<ShardField>& field_table() {
        [](const Pair& p, uint8_t* o) { put_crop(o, p.robot_crop); },
        [](const uint8_t* i, Pair* p) { get_crop(i, &p->robot_crop); }},
       {"joints_rad", ShardElementType::kFloat32, {kPairNumJoints}, 64,
-       "robot finger joints, rad, order of attribute joint_names (REFERENCE.md section 3)",
+       "robot finger joints, rad, order of attribute joint_names (docs/paper_facts.md section 3)",
        [](const Pair& p, uint8_t* o) { put(o, p.joints_rad.data(), kPairNumJoints); },
        [](const uint8_t* i, Pair* p) { get(i, p->joints_rad.data(), kPairNumJoints); }},
       {"robot_keypoints_px", ShardElementType::kFloat32, {kPairNumRobotKeypoints, 2}, 64,

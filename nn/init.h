@@ -1,4 +1,4 @@
-// Parameter initialisation of the release (REFERENCE.md §1): conv and linear weights
+// Parameter initialisation of the release (docs/paper_facts.md §1): conv and linear weights
 // N(0, 0.02), biases 0, batch-norm gamma N(1, 0.02) and beta 0.
 #pragma once
 

@@ -55,14 +55,14 @@ Eigen::Isometry3d T_gazebo_link_optical();
 // Gazebo/URDF pose: position then roll-pitch-yaw, R = Rz(yaw) Ry(pitch) Rx(roll).
 Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz_m, const Eigen::Vector3d& rpy_rad);
 
-// The frontal simulated robot camera (REFERENCE.md section 4): Gazebo camera link at world
+// The frontal simulated robot camera (docs/paper_facts.md section 4): Gazebo camera link at world
 // (0, -0.5, 0.35), rpy (0, 0, 1.57), 640x480, horizontal FOV 1.0472 rad (f = 554.255 px),
 // c = (320.5, 240.5). World frame: robot forearm at the origin pointing up (+z); the Shadow hand
 // (palm z ~0.25, fingertips ~0.44) is in view. The principal point is taken as published by the
 // Gazebo plugin (320.5, 240.5), used here in the OpenCV convention.
 Camera frontal_robot_camera();
 
-// SR300 depth intrinsics used for BigHand (REFERENCE.md section 4): 640x480,
+// SR300 depth intrinsics used for BigHand (docs/paper_facts.md section 4): 640x480,
 // fx = fy = 475.066, cx = 315.945, cy = 245.287.
 CameraIntrinsics sr300_depth_intrinsics();
 

@@ -1,4 +1,4 @@
-// The network's input crop (REFERENCE.md section 4, the release's): find the hand, cut a square
+// The network's input crop (docs/paper_facts.md section 4, the release's): find the hand, cut a square
 // box around it, keep a 250 mm depth cube around the mean hand depth, resize to 96x96 and map
 // depth to [-1, 1] (near -1, far +1), background and everything outside the cube +1.
 //

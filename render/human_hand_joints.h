@@ -1,6 +1,6 @@
 // The human hand skeleton's names: the 25 joints of the WebXR hand-input spec (the joints the
 // rigged WebXR generic-hand mesh is skinned to) and the 21 BigHand2.2M keypoints the paired
-// dataset uses (REFERENCE.md section 4), with the map from one to the other.
+// dataset uses (docs/paper_facts.md section 4), with the map from one to the other.
 #pragma once
 
 #include <optional>

@@ -14,7 +14,7 @@ struct MeshLoadOptions {
   // meshes modelled in millimetres.
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();
   // assimp rotates COLLADA files that declare <up_axis>Z_UP</up_axis> into its Y-up convention.
-  // URDF meshes are authored in the link frame whatever they declare (REFERENCE.md section 7), so
+  // URDF meshes are authored in the link frame whatever they declare (docs/paper_facts.md section 7), so
   // by default the declared up axis is ignored. False only to see what assimp would do.
   bool ignore_collada_up_axis = true;
 };

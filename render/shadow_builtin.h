@@ -1,5 +1,5 @@
 // The built-in right Shadow hand E (builtin:shadow_e_right): the kinematics and limits of the
-// E3M5 URDF (REFERENCE.md sections 3 and 7) with the URDF's own joint and link names, dressed in
+// E3M5 URDF (docs/paper_facts.md sections 3 and 7) with the URDF's own joint and link names, dressed in
 // simple geometry of the project's own (boxes, cylinders, spheres sized like the real links), so
 // everything runs without third-party meshes. It is generated as URDF text and loaded through the
 // same loader as any URDF file.
@@ -23,7 +23,7 @@ inline constexpr const char* kShadowBuiltinSpec = "builtin:shadow_e_right";
 // joints.
 std::string shadow_e_right_urdf();
 
-// The 22 finger joints in the release order of REFERENCE.md section 3:
+// The 22 finger joints in the release order of docs/paper_facts.md section 3:
 // FFJ4 FFJ3 FFJ2 FFJ1, LFJ5 LFJ4 LFJ3 LFJ2 LFJ1, MFJ4..MFJ1, RFJ4..RFJ1, THJ5..THJ1,
 // with the URDF prefix ("rh_FFJ4", ...).
 std::vector<std::string> shadow_release_joint_names();
@@ -46,7 +46,7 @@ Eigen::VectorXd shadow_q_from_release(const RobotModel& model,
 Eigen::VectorXd shadow_release_from_q(const RobotModel& model,
                                       const Eigen::Ref<const Eigen::VectorXd>& q);
 
-// The 16 robot keypoints of REFERENCE.md section 4, as link frame origins: rh_wrist (the WRJ2
+// The 16 robot keypoints of docs/paper_facts.md section 4, as link frame origins: rh_wrist (the WRJ2
 // axis, 34 mm below the palm frame), then for TH FF MF RF LF: tip, middle, proximal. For FF, MF,
 // RF, LF: rh_fftip (the fingertip), rh_ffmiddle (the J2 / PIP axis), rh_ffproximal (the J3 / MCP
 // axis); for the thumb rh_thtip, rh_thmiddle (THJ2 = THJ3 position, the MCP-like joint),

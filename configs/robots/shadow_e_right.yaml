@@ -31,14 +31,14 @@ keypoints:
   PDIP: rh_lfdistal
   PTIP: rh_lftip
 
-# z = mean direction wrist -> MCP-middle, MCP-ring (REFERENCE.md section 4); x from ring to index
+# z = mean direction wrist -> MCP-middle, MCP-ring (docs/paper_facts.md section 4); x from ring to index
 # MCP (both fixed in the Shadow palm; the little finger's knuckle moves with LFJ5).
 palm_frame:
   wrist: Wrist
   forward: [MMCP, RMCP]
   radial: [RMCP, IMCP]
 
-# Goals (BioIK's, REFERENCE.md section 4): tips 1, middle links 0.2, proximal links' z axes and the
+# Goals (BioIK's, docs/paper_facts.md section 4): tips 1, middle links 0.2, proximal links' z axes and the
 # thumb middle's 0.1.
 fingers:
   thumb:
@@ -69,10 +69,10 @@ fingers:
     direction_goals:
       rh_lfproximal: {axis: [0, 0, 1], from: PMCP, to: PPIP, weight: 0.1}
 
-# Wrist joints fixed at 0 (REFERENCE.md section 4).
+# Wrist joints fixed at 0 (docs/paper_facts.md section 4).
 fixed_joints: {rh_WRJ2: 0.0, rh_WRJ1: 0.0}
 
-# The release's limits (REFERENCE.md section 3), narrower than the URDF's, so every label lies in
+# The release's limits (docs/paper_facts.md section 3), narrower than the URDF's, so every label lies in
 # the range the network's joint head maps to.
 joint_limits:
   rh_FFJ4: [-0.349, 0.349]
@@ -125,7 +125,7 @@ collision:
     lf_middle: {link: rh_lfmiddle, from: [0, 0, 0], to: [0, 0, 0.025], radius_m: 0.008, group: lf}
     lf_distal: {link: rh_lfdistal, from: [0, 0, 0], to: [0, 0, 0.017], radius_m: 0.0075, group: lf}
 
-# The output joint vector: the 22 joints in the release order (REFERENCE.md section 3).
+# The output joint vector: the 22 joints in the release order (docs/paper_facts.md section 3).
 output_joints: [rh_FFJ4, rh_FFJ3, rh_FFJ2, rh_FFJ1, rh_LFJ5, rh_LFJ4, rh_LFJ3, rh_LFJ2, rh_LFJ1,
                 rh_MFJ4, rh_MFJ3, rh_MFJ2, rh_MFJ1, rh_RFJ4, rh_RFJ3, rh_RFJ2, rh_RFJ1,
                 rh_THJ5, rh_THJ4, rh_THJ3, rh_THJ2, rh_THJ1]

@@ -1,4 +1,4 @@
-# The README's main job (scripts/demo.sh): the compact Transteleop (STN on, REFERENCE.md §1)
+# The README's main job (scripts/demo.sh): the compact Transteleop (STN on, docs/paper_facts.md §1)
 # trained for a few minutes on the demo shards. Model, loss and optimizer: the defaults of
 # configs/train/transteleop_compact.yaml. Continue it with `transteleop train ... --resume`
 # after raising max_minutes (or setting it to 0).

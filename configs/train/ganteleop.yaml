@@ -1,4 +1,4 @@
-# GANteleop (REFERENCE.md §1 baselines): the compact Transteleop generator plus the release's
+# GANteleop (docs/paper_facts.md §1 baselines): the compact Transteleop generator plus the release's
 # PatchGAN discriminator, pix2pix alternating updates (train/model/ganteleop_model.h).
 # Structure keys of the generator: transteleop_compact.yaml.
 model:

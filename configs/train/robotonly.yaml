@@ -1,4 +1,4 @@
-# Robotonly (REFERENCE.md §1 baselines): the compact encoder, embedding and joint module on the
+# Robotonly (docs/paper_facts.md §1 baselines): the compact encoder, embedding and joint module on the
 # robot images (the fixed frontal view), no decoder, no STN. Keys: transteleop_compact.yaml
 # (the decoder has no keys here; the loss is lambda_joint * MSE only).
 model:

@@ -1,4 +1,4 @@
-# Transteleop, compact variant (ours, for CPU training; REFERENCE.md §1), STN on.
+# Transteleop, compact variant (ours, for CPU training; docs/paper_facts.md §1), STN on.
 # Every key of the model, loss and optimizer sections is listed with its default
 # (train/model/model_config.h reads them; unknown keys are rejected).
 model:
@@ -15,7 +15,7 @@ model:
   joint_output: normalized # normalized: theta = out*(upper-lower)+lower, MSE on normalised
                            # values (the release); radians: theta = out, MSE in rad
 loss:
-  recon_weight: 1          # lambda_recon (REFERENCE.md §2)
+  recon_weight: 1          # lambda_recon (docs/paper_facts.md §2)
   joint_weight: 10         # lambda_joint
   recon_norm: l2           # l2 (paper) | l1 (release)
 optimizer:

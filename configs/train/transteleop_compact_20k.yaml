@@ -3,7 +3,7 @@
 # of 5 epochs (2,340 steps of 32, 75K pairs seen; about 30-40 minutes on this 2-core machine), with
 # the learning rate quartered every 2 epochs (0.002, 0.0005, 0.000125). The budget is in steps, not
 # minutes, so the result does not depend on the machine's load. Model and loss: the defaults of
-# configs/train/transteleop_compact.yaml (REFERENCE.md §1-2).
+# configs/train/transteleop_compact.yaml (docs/paper_facts.md §1-2).
 #   transteleop train --config configs/train/transteleop_compact_20k.yaml --data out/dataset/demo_20k --out RUN
 model:
   kind: transteleop

@@ -1,4 +1,4 @@
-# Transteleop, paper variant (the public release's widths, REFERENCE.md §1: about 472M
+# Transteleop, paper variant (the public release's widths, docs/paper_facts.md §1: about 472M
 # parameters), STN on. Keys: configs/train/transteleop_compact.yaml.
 model:
   kind: transteleop

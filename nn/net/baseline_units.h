@@ -104,7 +104,7 @@ struct LinearUnitT : detail::LayerBnAct<T, LinearT<T>> {
   std::vector<ParamRefT<T>> params() { return detail::LayerBnAct<T, LinearT<T>>::params("fc"); }
 };
 
-// REFERENCE.md §1 init by parameter name: BN weights N(1, 0.02), biases 0, other weights
+// docs/paper_facts.md §1 init by parameter name: BN weights N(1, 0.02), biases 0, other weights
 // N(0, 0.02).
 template <typename T>
 void init_release_params(const std::vector<ParamRefT<T>>& params, Rng* rng) {

@@ -1,10 +1,10 @@
-// How a network's joint output becomes joint angles (REFERENCE.md §1 and §3).
+// How a network's joint output becomes joint angles (docs/paper_facts.md §1 and §3).
 //   normalized (the release): theta_j = out_j * (upper_j - lower_j) + lower_j, with the release
-//     limits of REFERENCE.md §3, so out = 0..1 spans each joint's range. The joint MSE is then
+//     limits of docs/paper_facts.md §3, so out = 0..1 spans each joint's range. The joint MSE is then
 //     taken on the normalised values (out against (theta_target - lower) / (upper - lower)), as
 //     the release does; the range of each joint weights its error.
 //   radians: theta = out, the MSE is on radians.
-// out, theta: (N, J) with J = 22 in REFERENCE.md §3 order.
+// out, theta: (N, J) with J = 22 in docs/paper_facts.md §3 order.
 #pragma once
 
 #include <vector>

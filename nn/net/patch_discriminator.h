@@ -1,4 +1,4 @@
-// The PatchGAN discriminator (pix2pix's NLayerDiscriminator; REFERENCE.md §1, the release's
+// The PatchGAN discriminator (pix2pix's NLayerDiscriminator; docs/paper_facts.md §1, the release's
 // ndf = C = 32, n_layers = L = 2), on a (N, Cin, 96, 96) image, Cin = 1 (the robot image, the
 // release) or 2 (human and robot stacked, conditional pix2pix). Sizes for L = 2:
 //   Conv4 s2 p1 Cin -> C, LeakyReLU(0.2)                                     96 -> 48
@@ -19,7 +19,7 @@
 
 namespace transteleop {
 
-// The PatchGAN discriminator (REFERENCE.md §1, the release's ndf 32, 2 layers).
+// The PatchGAN discriminator (docs/paper_facts.md §1, the release's ndf 32, 2 layers).
 struct PatchDiscriminatorConfig {
   int channels = 32;         // ndf: the first conv's width, doubled per layer (max 8x)
   int layers = 2;            // pix2pix's n_layers: L - 1 strided BN layers, then a stride-1 one

@@ -1,4 +1,4 @@
-// The spatial transformer (REFERENCE.md §1, before the encoder): a localisation network
+// The spatial transformer (docs/paper_facts.md §1, before the encoder): a localisation network
 //   Conv7 1->8, MaxPool2, ReLU, Conv5 8->10, MaxPool2, ReLU, flatten (10x20x20 for 96 input),
 //   FC ->256 ReLU, FC ->32 ReLU, FC ->6 = theta (2x3 affine, row-major)
 // then an affine grid and bilinear sampling of the input at the grid (same size as the input).

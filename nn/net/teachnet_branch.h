@@ -1,4 +1,4 @@
-// One TeachNet branch (REFERENCE.md §1; TeachNet has two unshared ones, human and robot):
+// One TeachNet branch (docs/paper_facts.md §1; TeachNet has two unshared ones, human and robot):
 //   stem:   Conv7 s2 p3 (1 -> C0) BN ReLU, MaxPool3 s2           96 -> 48 -> 23
 //   stage:  x1 = CBR3(x) (Cin -> C); x2 = CBR3(CBR3(x1)); y = CBR1 s2 (x1 + x2)   H -> ceil(H/2)
 //           (CBR = conv, BN, ReLU; stages of 128, 256, 512: 23 -> 12 -> 6 -> 3)
@@ -19,7 +19,7 @@
 
 namespace transteleop {
 
-// TeachNet (REFERENCE.md §1), per branch: stem Conv7 s2 (stem_channels) BN ReLU MaxPool3 s2;
+// TeachNet (docs/paper_facts.md §1), per branch: stem Conv7 s2 (stem_channels) BN ReLU MaxPool3 s2;
 // one stage per entry of stage_channels; FC widths (BN ReLU each), the last is the embedding.
 struct TeachNetConfig {
   int image_size = 96;

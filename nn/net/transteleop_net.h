@@ -1,4 +1,4 @@
-// The Transteleop generator (REFERENCE.md §1): optional STN, encoder, embedding, joint module
+// The Transteleop generator (docs/paper_facts.md §1): optional STN, encoder, embedding, joint module
 // and decoder, in the compact (ours) or the paper (release) variant, or any widths in between.
 // With base width B (32) and image size S (96), M = S/16, F = 16B * M * M (18432):
 //   image (N, 1, S, S) -> [STN] -> encoder: Pad3 Conv7 1->B, 4 x Conv3 s2 (B -> 16B),
@@ -51,7 +51,7 @@ class TransteleopNet {
  public:
   explicit TransteleopNet(const TransteleopConfig& config);
 
-  // REFERENCE.md §1 init: conv/linear weights N(0, 0.02), biases 0, BN gamma N(1, 0.02).
+  // docs/paper_facts.md §1 init: conv/linear weights N(0, 0.02), biases 0, BN gamma N(1, 0.02).
   void init(Rng* rng);
 
   struct Outputs {

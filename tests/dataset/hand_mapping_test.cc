@@ -84,7 +84,7 @@ TEST_F(HandMappingTest, ShippedShadowMapLoads) {
   EXPECT_EQ(m.collision.groups.size(), 5u);
   EXPECT_EQ(m.collision.group_pairs.size(), 10u);
   EXPECT_EQ(m.collision.pairs.size(), 90u);  // 15 capsules, 3 per finger: 105 - 5 * 3
-  // The limits are the release's (REFERENCE.md section 3) within the URDF's.
+  // The limits are the release's (docs/paper_facts.md section 3) within the URDF's.
   const ReleaseJointLimits release = shadow_release_joint_limits();
   for (int i = 0; i < 22; ++i) {
     const int dof = m.output_dofs[i];

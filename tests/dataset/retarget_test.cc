@@ -304,7 +304,7 @@ TEST_F(RetargetTest, RobotPalmFrameIsTheShadowPalmFrame) {
   const RetargetReference ref = measure_retarget_reference(*model_, *mapping_);
   EXPECT_GT(ref.T_palm_frame.linear().col(0).dot(Eigen::Vector3d::UnitX()), 0.99);
   EXPECT_GT(ref.T_palm_frame.linear().col(2).dot(Eigen::Vector3d::UnitZ()), 0.99);
-  // Segment lengths: the Shadow's phalanges (REFERENCE.md section 7).
+  // Segment lengths: the Shadow's phalanges (docs/paper_facts.md section 7).
   ASSERT_EQ(ref.segment_lengths_m.size(), 5u);
   EXPECT_NEAR(ref.segment_lengths_m[0][0], 0.038, 1e-9);  // thumb proximal
   EXPECT_NEAR(ref.segment_lengths_m[0][1], 0.032, 1e-9);

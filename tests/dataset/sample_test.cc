@@ -11,7 +11,7 @@
 namespace transteleop {
 namespace {
 
-// The definition of REFERENCE.md section 2, spelled out by brute force: 135 points (each
+// The definition of docs/paper_facts.md section 2, spelled out by brute force: 135 points (each
 // rounded keypoint and its 8 neighbours, clipped), nearest-point distance for every pixel,
 // alpha = 1 - d / max d.
 cv::Mat1f reference_alpha(const std::array<Eigen::Vector2f, kPairNumRobotKeypoints>& keypoints) {

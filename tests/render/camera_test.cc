@@ -120,7 +120,7 @@ TEST(CameraTest, FrontalRobotCameraSeesTheShadowHand) {
   EXPECT_NEAR(c.T_world_camera.linear().col(2).y(), 1.0, 1e-5);
   EXPECT_NEAR(c.T_world_camera.linear().col(1).z(), -1.0, 1e-5);
   EXPECT_TRUE(c.T_world_camera.translation().isApprox(Eigen::Vector3d(0, -0.5, 0.35)));
-  // REFERENCE.md section 7: zero-pose palm (0, -0.010, 0.247) and fftip (0.033, -0.010, 0.438).
+  // docs/paper_facts.md section 7: zero-pose palm (0, -0.010, 0.247) and fftip (0.033, -0.010, 0.438).
   for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, -0.010, 0.247), Eigen::Vector3d(0.033, -0.010, 0.438)}) {
     double z = 0.0;
     const Eigen::Vector2d uv = project_world_px(c, p, &z);

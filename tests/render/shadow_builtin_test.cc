@@ -97,7 +97,7 @@ TEST(ShadowBuiltin, RealMeshesSitInTheLinkFramesWhereTheBuiltinGeometryIs) {
 }
 
 TEST(ShadowBuiltin, ZeroPoseMatchesTheReference) {
-  // REFERENCE.md section 7 (forearm frame): palm (0, -0.010, 0.247), fftip (0.033, -0.010, 0.438).
+  // docs/paper_facts.md section 7 (forearm frame): palm (0, -0.010, 0.247), fftip (0.033, -0.010, 0.438).
   const RobotModel m = load_robot_model(kShadowBuiltinSpec);
   LinkPoses T;
   forward_kinematics(m, Eigen::VectorXd::Zero(m.num_dofs()), &T);

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent PyTorch implementation of the Transteleop generator (REFERENCE.md section 1),
+"""Independent PyTorch implementation of the Transteleop generator (docs/paper_facts.md section 1),
 used to check the hand-written C++ backward and as the bench/train peer.
 
   torch_reference.py dump OUT --variant compact --batch 2 --seed 0
@@ -152,7 +152,7 @@ class Transteleop(nn.Module):
 
 
 def init_release(net, gen):
-    """REFERENCE.md 1: weights N(0, 0.02), biases 0, BN gamma N(1, 0.02). The STN's last FC
+    """docs/paper_facts.md 1: weights N(0, 0.02), biases 0, BN gamma N(1, 0.02). The STN's last FC
     gets small random weights around the identity (not exactly identity: sampling exactly at
     pixel centres would sit on the bilinear kink, where two implementations may pick sides)."""
     with torch.no_grad():

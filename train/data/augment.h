@@ -1,4 +1,4 @@
-// Augmentation of the human depth crop (REFERENCE.md section 2; the robot crop, the joints and
+// Augmentation of the human depth crop (docs/paper_facts.md section 2; the robot crop, the joints and
 // the alpha map are never augmented): an optional in-plane rotation, then a random depth offset
 // of the foreground within its free range ("jitter").
 //

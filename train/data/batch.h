@@ -12,8 +12,8 @@ namespace transteleop {
 struct Batch {
   Tensor human;   // (N, 1, 96, 96) human depth crops in [-1, 1], background +1, augmented
   Tensor robot;   // (N, 1, 96, 96) robot depth crops in [-1, 1], background +1
-  Tensor alpha;   // (N, 1, 96, 96) reconstruction-loss weights in [0, 1] (REFERENCE.md §2)
-  Tensor joints;  // (N, 22) target robot joints, rad, REFERENCE.md §3 order
+  Tensor alpha;   // (N, 1, 96, 96) reconstruction-loss weights in [0, 1] (docs/paper_facts.md §2)
+  Tensor joints;  // (N, 22) target robot joints, rad, docs/paper_facts.md §3 order
   // Position of each local sample in the dataset (the loader's global sample index).
   std::vector<int64_t> sample_index;
   // Index, within the global batch, of local sample 0; and the global batch's size. Randomness

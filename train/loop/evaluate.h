@@ -3,7 +3,7 @@
 // statistics, no dropout) on every sample of the split, and scored on the joint angles:
 // the mean absolute error (rad, over frames and joints), the per-joint mean absolute error, and
 // the fraction of frames whose maximum absolute joint error is below 0.1 / 0.2 / 0.3 rad
-// (REFERENCE.md §5 (a), (c)). The paper's full metric set and plots are eval/'s.
+// (docs/paper_facts.md §5 (a), (c)). The paper's full metric set and plots are eval/'s.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +26,7 @@ struct EvaluateResult {
   int64_t frames = 0;
   double mean_abs_error_rad = 0;
   double frac_max_below_0_1 = 0, frac_max_below_0_2 = 0, frac_max_below_0_3 = 0;
-  std::vector<std::string> joint_names;     // (22) REFERENCE.md §3 order
+  std::vector<std::string> joint_names;     // (22) docs/paper_facts.md §3 order
   std::vector<double> joint_mean_abs_error_rad;  // (22)
 };
 

@@ -13,7 +13,7 @@
 namespace transteleop {
 
 struct LoopConfig {
-  int epochs = 150;              // REFERENCE.md §2 (the release)
+  int epochs = 150;              // docs/paper_facts.md §2 (the release)
   int batch_size = 32;           // the global batch, over all ranks
   uint64_t seed = 1;             // init, data order, augmentation, dropout
   int threads = 0;               // per process; 0 = every core of the machine (divided by ranks)
@@ -35,7 +35,7 @@ struct DataConfig {
   // the data order: the same value gives the same batches in RAM and streaming mode.
   int shuffle_window_blocks = 0;
   int64_t max_val_samples = 0;   // validate on the first this many val samples; 0 = all
-  AugmentOptions augment;        // human image only (REFERENCE.md §2)
+  AugmentOptions augment;        // human image only (docs/paper_facts.md §2)
 };
 
 struct TrainConfig {

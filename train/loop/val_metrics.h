@@ -1,6 +1,6 @@
 // Validation metrics of the training loop, over every frame seen: the mean absolute joint error
 // (rad, over frames and joints) and the fraction of frames whose maximum absolute joint error is
-// below a threshold (REFERENCE.md §5 (a); the loop reports it at 0.2 rad).
+// below a threshold (docs/paper_facts.md §5 (a); the loop reports it at 0.2 rad).
 #pragma once
 
 #include <algorithm>

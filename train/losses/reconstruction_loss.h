@@ -1,4 +1,4 @@
-// The keypoint-weighted image reconstruction loss (paper eq. for L_recon, REFERENCE.md §2):
+// The keypoint-weighted image reconstruction loss (paper eq. for L_recon, docs/paper_facts.md §2):
 //   L2 (paper):   L = (1/M) sum_i alpha_i (target_i - pred_i)^2
 //   L1 (release): L = (1/M) sum_i alpha_i |target_i - pred_i|
 // over all M = N*C*H*W values; alpha in [0, 1] has the image's shape (1 at keypoints).

@@ -1,4 +1,4 @@
-// L_hand = lambda_recon * L_recon + lambda_joint * L_joint (REFERENCE.md §2: 1 and 10), with
+// L_hand = lambda_recon * L_recon + lambda_joint * L_joint (docs/paper_facts.md §2: 1 and 10), with
 // L_recon the keypoint-weighted reconstruction loss and L_joint the MSE over the joints.
 #pragma once
 

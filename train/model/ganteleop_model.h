@@ -1,4 +1,4 @@
-// GANteleop (REFERENCE.md §1 baselines): Transteleop's generator G plus the PatchGAN
+// GANteleop (docs/paper_facts.md §1 baselines): Transteleop's generator G plus the PatchGAN
 // discriminator D (patch_discriminator.h), trained with pix2pix's alternating updates and two
 // optimizers (Adam lr 2e-4 each, the release's settings).
 //

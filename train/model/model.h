@@ -32,7 +32,7 @@ class Model {
   virtual ~Model() = default;
   virtual std::string kind() const = 0;  // "transteleop", "robotonly", "teachnet", "ganteleop"
 
-  // REFERENCE.md §1 initialisation, drawn from rng.
+  // docs/paper_facts.md §1 initialisation, drawn from rng.
   virtual void init(Rng* rng) = 0;
 
   // One optimisation step in training mode: zero the gradients, forward, losses, backward, and

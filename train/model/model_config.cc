@@ -216,7 +216,7 @@ ModelConfig default_model_config(ModelKind kind) {
   }
   if (kind == ModelKind::kTeachNet) c.joint_output = JointOutput::kRadians;  // the release's
   if (kind == ModelKind::kGanteleop) {
-    // REFERENCE.md §1, the release's GAN settings: lr 2e-4 for both, lambda_L1 150 on an L1
+    // docs/paper_facts.md §1, the release's GAN settings: lr 2e-4 for both, lambda_L1 150 on an L1
     // reconstruction, lambda_GAN 1.
     c.loss.recon_weight = 150;
     c.loss.recon_norm = ReconstructionNorm::kL1;

@@ -47,7 +47,7 @@ enum class OptimizerType { kAdam, kSgd };
 
 struct OptimizerConfig {
   OptimizerType type = OptimizerType::kAdam;
-  AdamOptions adam;  // lr 0.002, betas (0.5, 0.999), eps 1e-8 (REFERENCE.md §2)
+  AdamOptions adam;  // lr 0.002, betas (0.5, 0.999), eps 1e-8 (docs/paper_facts.md §2)
   SgdOptions sgd;
   int step_epochs = 30;  // lr x gamma every step_epochs epochs
   double gamma = 0.1;

@@ -1,4 +1,4 @@
-// Robotonly (REFERENCE.md §1 baselines): Transteleop's encoder, embedding and joint module fed
+// Robotonly (docs/paper_facts.md §1 baselines): Transteleop's encoder, embedding and joint module fed
 // the robot image (one fixed frontal view) instead of the human one; no decoder.
 //   robot (N, 1, 96, 96) -> [STN] -> encoder -> Z_pose -> Z_R -> joint output (N, 22)
 //   L = lambda_joint * MSE(out, target), target in the joint_output convention (joint_output.h).

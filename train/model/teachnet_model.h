@@ -1,4 +1,4 @@
-// TeachNet (REFERENCE.md §1 baselines) as the training loop sees it: two unshared branches
+// TeachNet (docs/paper_facts.md §1 baselines) as the training loop sees it: two unshared branches
 // (teachnet_branch.h), the robot branch on batch.robot and the human branch on batch.human,
 // one optimizer over both. With theta_b = map(out_b) (joint_output.h; radians by default, as the
 // release) and targets t in the same convention:

@@ -1,4 +1,4 @@
-// Transteleop as the training loop sees it (REFERENCE.md §1-2): the generator, L_hand and one
+// Transteleop as the training loop sees it (docs/paper_facts.md §1-2): the generator, L_hand and one
 // optimizer (Adam by default). Transteleop without STN is this class with stn off.
 //   forward human (N, 1, 96, 96) -> robot image Ihat (N, 1, 96, 96), joint output (N, 22)
 //   L = lambda_recon * (1/M) sum alpha (I_R - Ihat)^2 + lambda_joint * MSE(out, target)

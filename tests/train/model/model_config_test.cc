@@ -57,7 +57,7 @@ TEST(ModelConfigTest, CompactConfigIsTheCompactPreset) {
   EXPECT_DOUBLE_EQ(c.optimizer.adam.beta2, 0.999);
   EXPECT_EQ(c.optimizer.step_epochs, 30);
   EXPECT_DOUBLE_EQ(c.optimizer.schedule().lr(30), 0.0002);
-  // The compact parameter count of REFERENCE.md §1 (about 37.9M).
+  // The compact parameter count of docs/paper_facts.md §1 (about 37.9M).
   TransteleopNet net(c.net);
   EXPECT_NEAR(double(net.num_params()), 37.9e6, 0.1e6);
 }
