@@ -118,7 +118,7 @@ int run_train_command(int argc, char** argv) {
   } catch (const std::exception& e) {
     // One rank failing would leave the others waiting in a collective: end them all.
     std::fprintf(stderr, "transteleop train (rank %d of %d): error: %s\n", mpi.rank(), mpi.size(), e.what());
-    mpi.abort(1);
+    mpi.abort_all_ranks(1);
   }
 }
 

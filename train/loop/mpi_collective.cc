@@ -56,9 +56,9 @@ void MpiCollective::broadcast(void* data, int64_t bytes) {
   }
 }
 
-void MpiCollective::abort(int code) {
-  MPI_Abort(MPI_COMM_WORLD, code);
-  std::exit(code);
+void MpiCollective::abort_all_ranks(int exit_code) {
+  MPI_Abort(MPI_COMM_WORLD, exit_code);
+  std::exit(exit_code);
 }
 
 }  // namespace transteleop

@@ -27,9 +27,9 @@ class MpiCollective : public Collective {
   void allreduce_sum(double* data, int64_t n) override;
   void allreduce_sum(float* data, int64_t n) override;
   void broadcast(void* data, int64_t bytes) override;
-  // Ends every rank's process (MPI_Abort): for an error on one rank, which the others would
-  // otherwise wait for forever.
-  [[noreturn]] void abort(int code);
+  // Ends the process of every rank with `exit_code` (MPI_Abort): for an error on one rank, which
+  // the others would otherwise wait for forever in their next collective.
+  [[noreturn]] void abort_all_ranks(int exit_code);
 
  private:
   int rank_ = 0, size_ = 1;
