@@ -39,6 +39,16 @@ std::string ProgressBar::format_duration(double seconds) {
   return text;
 }
 
+void ProgressBar::start_at(int64_t done) {
+  TT_CHECK(done_ == start_done_ && !finished_, "start_at() after advance()");
+  done_ = start_done_ = done;
+  last_decile_ = total_ > 0 ? int(std::clamp<int64_t>(done_ * 10 / total_, 0, 10)) : 0;
+}
+
+void ProgressBar::set_status(std::string status) { status_ = std::move(status); }
+
+void ProgressBar::set_log_every(int64_t n) { log_every_ = n; }
+
 void ProgressBar::advance(int64_t n) {
   TT_CHECK(!finished_, "advance() after finish()");
   done_ += n;
@@ -49,11 +59,27 @@ void ProgressBar::advance(int64_t n) {
     if (since_draw >= kTerminalPeriodS) draw(false);
     return;
   }
+  if (log_every_ > 0) {
+    if (done_ / log_every_ != (done_ - n) / log_every_) draw(false);
+    return;
+  }
   const int decile = total_ > 0 ? int(std::min<int64_t>(10, done_ * 10 / total_)) : 0;
   if (decile > last_decile_ && decile < 10 && since_draw >= kLogPeriodS) {
     last_decile_ = decile;
     draw(false);
   }
+}
+
+void ProgressBar::show() {
+  if (style_ != ProgressStyle::kSilent && !finished_ && done_ != drawn_done_) draw(false);
+}
+
+void ProgressBar::message(const std::string& text) {
+  if (style_ == ProgressStyle::kSilent) return;
+  if (line_open_) std::fprintf(out_, "\n");
+  line_open_ = false;
+  std::fprintf(out_, "%s\n", text.c_str());
+  std::fflush(out_);
 }
 
 void ProgressBar::finish() {
@@ -65,11 +91,12 @@ void ProgressBar::finish() {
 void ProgressBar::draw(bool final_line) {
   last_draw_ = Clock::now();
   const double elapsed = elapsed_s();
-  const double rate = elapsed > 0 ? double(done_) / elapsed : 0.0;
+  const int64_t work = done_ - start_done_;  // this bar's share, which the rate is of
+  const double rate = elapsed > 0 ? double(work) / elapsed : 0.0;
   const double fraction = total_ > 0 ? std::min(1.0, double(done_) / double(total_)) : 1.0;
   std::string line;
   if (final_line) {
-    line = str(label_, ": ", done_, " ", unit_, " in ", format_duration(elapsed), " (",
+    line = str(label_, ": ", work, " ", unit_, " in ", format_duration(elapsed), " (",
                std::lround(rate), " ", unit_, "/s)");
   } else {
     const int filled = int(fraction * kBarWidth);
@@ -77,14 +104,17 @@ void ProgressBar::draw(bool final_line) {
     line = str(label_, " [", std::string(filled, '#'), std::string(kBarWidth - filled, '.'), "] ",
                done_, "/", total_, " ", std::lround(100 * fraction), "%  ", std::lround(rate), " ",
                unit_, "/s  ETA ", format_duration(eta));
+    if (!status_.empty()) line += "  " + status_;
   }
   if (style_ == ProgressStyle::kTerminal) {
     // \r + clear to the end of the line (ESC [ K), newline only after the last draw.
     std::fprintf(out_, "\r%s\x1b[K%s", line.c_str(), final_line ? "\n" : "");
+    line_open_ = !final_line;
   } else {
     std::fprintf(out_, "%s\n", line.c_str());
   }
   std::fflush(out_);
+  drawn_done_ = done_;
   ++lines_;
 }
 
