@@ -16,6 +16,11 @@
 // batch (BatchLoader), BatchNorm statistics span the global batch, gradients are summed over the
 // ranks and divided by their count before each optimizer step; rank 0 alone validates and writes
 // RUN. The result equals a one-process run of the same global batch up to float summation order.
+//
+// The pieces the loop is made of: run_checkpoints.h (the run directory's checks, resume,
+// last.ckpt and best.ckpt), run_log.h (steps.csv, log.csv), run_curve.h (loss_curve.png),
+// gradient_average.h (the all-reduce), validation.h, and core/progress.h (the progress line:
+// images of the run, rate, ETA, then the step and its losses).
 #pragma once
 
 #include <atomic>
