@@ -1,10 +1,11 @@
 #include "train/loop/loss_curve.h"
 
 #include <cmath>
-#include <filesystem>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+
+#include "tests/core/temp_dir.h"
 
 namespace transteleop {
 namespace {
@@ -29,12 +30,12 @@ TEST(LossCurveTest, TicksAreRoundMultiplesInsideTheRange) {
 }
 
 TEST(LossCurveTest, WritesOnePanelPerGroup) {
-  const std::string path = (std::filesystem::temp_directory_path() / "tt_loss_curve_test.png").string();
+  const TempDir dir;
+  const std::string path = (dir / "loss_curve.png").string();
   CurvePanel a{"training loss", "step", {{"total", {1, 2, 3}, {1.0, 0.5, 0.25}}}};
   CurvePanel b{"validation", "epoch", {{"val", {1, 2}, {0.3, 0.2}}}};
   write_curve_png(path, {a, b});
   const cv::Mat img = cv::imread(path);
-  std::filesystem::remove(path);
   ASSERT_FALSE(img.empty());
   EXPECT_EQ(img.cols, 900);
   EXPECT_EQ(img.rows, 720);
