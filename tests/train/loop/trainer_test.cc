@@ -290,8 +290,8 @@ namespace {
 // each gradient by its own magnitude, which turns rounding noise of near-zero gradients into
 // full-size steps).
 TEST(TrainerMpiTest, TwoRanksMatchOneProcess) {
-  if (std::system("command -v mpirun > /dev/null 2>&1") != 0)
-    GTEST_SKIP() << "mpirun not found (OpenMPI: scripts/setup.sh installs openmpi-bin)";
+  ASSERT_EQ(std::system("command -v mpirun > /dev/null 2>&1"), 0)
+      << "mpirun not found (OpenMPI: scripts/setup.sh installs openmpi-bin)";
   const RunSetup s = make_setup("trainer_mpi", 3, "  checkpoint_every_steps: 1\n");
   const std::string config = write_file(
       s.dir + "/sgd.yaml", tiny_train_config(3) + "optimizer: {type: sgd, lr: 0.001, momentum: 0.9}\n");
@@ -305,11 +305,12 @@ TEST(TrainerMpiTest, TwoRanksMatchOneProcess) {
   };
   // Under ASan, LeakSanitizer would report OpenMPI's process-lifetime allocations, whose stacks
   // it cannot unwind (so no suppression matches them): leak checking is off for the ranks, the
-  // other ASan/UBSan checks stay on.
+  // other ASan/UBSan checks stay on. The mpirun flags are the ones docs/training.md gives for a
+  // fresh machine: run as root, and two ranks even where Open MPI counts fewer cores.
   auto two_ranks = [&](int steps, const std::string& out, bool resume) {
     const std::string log = s.dir + "/" + out + ".log";
     const std::string mpi = "ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0 "
-                            "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np 2 " +
+                            "mpirun --allow-run-as-root --oversubscribe -np 2 " +
                             std::string(TT_CLI_BINARY) + common(steps, out, resume) + " > " + log + " 2>&1";
     ASSERT_EQ(std::system(mpi.c_str()), 0) << read_bytes(log);
   };
