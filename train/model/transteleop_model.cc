@@ -19,7 +19,6 @@ std::vector<LossTerm> TransteleopModel::train_step(ExecContext& ctx, const Batch
   ctx.training = true;
   zero_grads(params_, *ctx.pool);
   const auto out = net_.forward(ctx, batch.human, rng);
-  last_image_ = out.image;
   joint_map_.to_output(batch.joints, &target_out_);
   HandLossWeights w;
   w.recon = config_.loss.recon_weight;
@@ -39,9 +38,7 @@ std::vector<LossTerm> TransteleopModel::train_step(ExecContext& ctx, const Batch
 
 const Tensor& TransteleopModel::predict_joints(ExecContext& ctx, const Batch& batch) {
   Rng unused(0);  // dropout draws only in training mode
-  const auto out = net_.forward(ctx, batch.human, &unused);
-  last_image_ = out.image;
-  joint_map_.to_radians(*out.joints, &theta_);
+  joint_map_.to_radians(*net_.forward(ctx, batch.human, &unused).joints, &theta_);
   return theta_;
 }
 

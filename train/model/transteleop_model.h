@@ -31,8 +31,6 @@ class TransteleopModel : public Model {
   std::vector<Optimizer*> optimizers() override { return {optimizer_.get()}; }
 
   TransteleopNet& net() { return net_; }
-  // The robot image of the last forward (N, 1, 96, 96).
-  const Tensor& last_image() const { return *last_image_; }
 
  private:
   ModelConfig config_;
@@ -40,7 +38,6 @@ class TransteleopModel : public Model {
   JointOutputMap joint_map_;
   std::vector<ParamRef> params_;
   std::unique_ptr<Optimizer> optimizer_;
-  const Tensor* last_image_ = nullptr;
   Tensor target_out_, d_image_, d_joints_, theta_;  // (N, 22), (N, 1, S, S), (N, 22), (N, 22)
 };
 
