@@ -4,6 +4,7 @@
 #include "train/losses/bce_with_logits_loss.h"
 #include "train/losses/transteleop_loss.h"
 #include "train/model/release_joint_map.h"
+#include "train/model/train_step.h"
 
 namespace transteleop {
 
@@ -52,61 +53,58 @@ const Tensor& GanteleopModel::d_input(const Tensor& human, const Tensor& y, Tens
 
 std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                                  const GradReducer& reduce) {
-  const bool was_training = ctx.training;
-  ctx.training = true;
   const LossConfig& w = config_.loss;
+  TrainStep step(ctx, reduce);
   // 1. Generator forward.
   const auto out = gen_.forward(ctx, batch.human, rng);
   const Tensor& fake = *out.image;
 
   // 2. Discriminator step on real and (detached) generated images.
-  zero_grads(d_params_, *ctx.pool);
-  const Tensor& real_logits = disc_.forward(ctx, d_input(batch.human, batch.robot, &real_in_));
-  ones_.resize(real_logits.shape());
-  ones_.fill(1.f);
-  zeros_.resize_zero(real_logits.shape());
-  const double d_real = bce_with_logits_loss(real_logits, ones_, &d_logits_);
-  scale(&d_logits_, w.discriminator_weight);
-  disc_.backward(ctx, d_logits_, nullptr);
-  const double d_fake = bce_with_logits_loss(disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)),
-                                             zeros_, &d_logits_);
-  scale(&d_logits_, w.discriminator_weight);
-  disc_.backward(ctx, d_logits_, nullptr);  // stop_grad: nothing flows into G
-  reduce(d_params_);
-  d_opt_->step(*ctx.pool);
+  const auto [d_real, d_fake] = step.update(*d_opt_, [&] {
+    const Tensor& real_logits = disc_.forward(ctx, d_input(batch.human, batch.robot, &real_in_));
+    ones_.resize(real_logits.shape());
+    ones_.fill(1.f);
+    zeros_.resize_zero(real_logits.shape());
+    const double real = bce_with_logits_loss(real_logits, ones_, &d_logits_);
+    scale(&d_logits_, w.discriminator_weight);
+    disc_.backward(ctx, d_logits_, nullptr);
+    const double generated = bce_with_logits_loss(
+        disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)), zeros_, &d_logits_);
+    scale(&d_logits_, w.discriminator_weight);
+    disc_.backward(ctx, d_logits_, nullptr);  // stop_grad: nothing flows into G
+    return std::pair{real, generated};
+  });
 
   // 3. Generator step: hand loss + adversarial loss through the updated D.
-  zero_grads(g_params_, *ctx.pool);
-  const double gan = bce_with_logits_loss(disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)),
-                                          ones_, &d_logits_);
-  scale(&d_logits_, w.gan_weight);
-  disc_.backward(ctx, d_logits_, &d_fake_in_);
-  const Tensor* d_adv = &d_fake_in_;  // dL_G/dIhat of the adversarial term
-  if (config_.discriminator.conditional) {  // keep the image channel's gradient
-    concat_backward(d_fake_in_, batch.human.shape(), fake.shape(), &scratch_, &d_fake_);
-    d_adv = &d_fake_;
-  }
-  joint_map_.to_output(batch.joints, &target_out_);
-  HandLossWeights hw;
-  hw.recon = w.recon_weight;
-  hw.joint = w.joint_weight;
-  hw.norm = w.recon_norm;
-  const HandLoss l = hand_loss(hw, fake, *out.joints, batch.robot, batch.alpha, target_out_,
-                               &d_image_, &d_joints_);
-  accumulate(ctx, *d_adv, &d_image_);
-  joint_map_.to_radians(*out.joints, &theta_);
-  const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
-  gen_.backward(ctx, d_image_, d_joints_);
-  reduce(g_params_);
-  g_opt_->step(*ctx.pool);
-  ctx.training = was_training;
-  return {{"total", l.total + w.gan_weight * gan},
-          {"recon", l.recon},
-          {"joint", l.joint},
-          {"gan", gan},
-          {"d_real", d_real},
-          {"d_fake", d_fake},
-          {"joint_rad", joint_rad}};
+  return step.update(*g_opt_, [&] {
+    const double gan = bce_with_logits_loss(
+        disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)), ones_, &d_logits_);
+    scale(&d_logits_, w.gan_weight);
+    disc_.backward(ctx, d_logits_, &d_fake_in_);
+    const Tensor* d_adv = &d_fake_in_;  // dL_G/dIhat of the adversarial term
+    if (config_.discriminator.conditional) {  // keep the image channel's gradient
+      concat_backward(d_fake_in_, batch.human.shape(), fake.shape(), &scratch_, &d_fake_);
+      d_adv = &d_fake_;
+    }
+    joint_map_.to_output(batch.joints, &target_out_);
+    HandLossWeights hw;
+    hw.recon = w.recon_weight;
+    hw.joint = w.joint_weight;
+    hw.norm = w.recon_norm;
+    const HandLoss l = hand_loss(hw, fake, *out.joints, batch.robot, batch.alpha, target_out_,
+                                 &d_image_, &d_joints_);
+    accumulate(ctx, *d_adv, &d_image_);
+    joint_map_.to_radians(*out.joints, &theta_);
+    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
+    gen_.backward(ctx, d_image_, d_joints_);
+    return std::vector<LossTerm>{{"total", l.total + w.gan_weight * gan},
+                                 {"recon", l.recon},
+                                 {"joint", l.joint},
+                                 {"gan", gan},
+                                 {"d_real", d_real},
+                                 {"d_fake", d_fake},
+                                 {"joint_rad", joint_rad}};
+  });
 }
 
 const Tensor& GanteleopModel::predict_joints(ExecContext& ctx, const Batch& batch) {

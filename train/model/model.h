@@ -35,8 +35,9 @@ class Model {
   // docs/paper_facts.md §1 initialisation, drawn from rng.
   virtual void init(Rng* rng) = 0;
 
-  // One optimisation step in training mode: zero the gradients, forward, losses, backward, and
-  // for each optimizer: reduce(its params), then its step. Returns the loss terms.
+  // One optimisation step in training mode, the caller's mode restored at the end (the steps of
+  // train_step.h): for each optimizer, zero its gradients, forward, losses, backward, then
+  // reduce(its params) and its step. Returns the loss terms.
   virtual std::vector<LossTerm> train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                            const GradReducer& reduce) = 0;
 

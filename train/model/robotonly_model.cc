@@ -2,6 +2,7 @@
 
 #include "train/losses/mse_loss.h"
 #include "train/model/release_joint_map.h"
+#include "train/model/train_step.h"
 
 namespace transteleop {
 
@@ -23,21 +24,18 @@ RobotonlyModel::RobotonlyModel(const ModelConfig& config)
 
 std::vector<LossTerm> RobotonlyModel::train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                                  const GradReducer& reduce) {
-  const bool was_training = ctx.training;
-  ctx.training = true;
-  zero_grads(params_, *ctx.pool);
-  const auto out = net_.forward(ctx, batch.robot, rng);
-  joint_map_.to_output(batch.joints, &target_out_);
-  const double joint = mse_loss(*out.joints, target_out_, &d_joints_);
-  const float w = float(config_.loss.joint_weight);
-  for (int64_t i = 0; i < d_joints_.size(); ++i) d_joints_[i] *= w;
-  joint_map_.to_radians(*out.joints, &theta_);
-  const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
-  net_.backward(ctx, no_image_, d_joints_);
-  reduce(params_);
-  optimizer_->step(*ctx.pool);
-  ctx.training = was_training;
-  return {{"total", w * joint}, {"joint", joint}, {"joint_rad", joint_rad}};
+  TrainStep step(ctx, reduce);
+  return step.update(*optimizer_, [&] {
+    const auto out = net_.forward(ctx, batch.robot, rng);
+    joint_map_.to_output(batch.joints, &target_out_);
+    const double joint = mse_loss(*out.joints, target_out_, &d_joints_);
+    const float w = float(config_.loss.joint_weight);
+    for (int64_t i = 0; i < d_joints_.size(); ++i) d_joints_[i] *= w;
+    joint_map_.to_radians(*out.joints, &theta_);
+    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
+    net_.backward(ctx, no_image_, d_joints_);
+    return std::vector<LossTerm>{{"total", w * joint}, {"joint", joint}, {"joint_rad", joint_rad}};
+  });
 }
 
 const Tensor& RobotonlyModel::predict_joints(ExecContext& ctx, const Batch& batch) {

@@ -3,6 +3,7 @@
 #include "train/losses/joint_limit_loss.h"
 #include "train/losses/mse_loss.h"
 #include "train/model/release_joint_map.h"
+#include "train/model/train_step.h"
 
 namespace transteleop {
 
@@ -55,32 +56,34 @@ static std::pair<double, double> joint_terms(const JointOutputMap& map, const Lo
 
 std::vector<LossTerm> TeachNetModel::train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                                 const GradReducer& reduce) {
-  const bool was_training = ctx.training;
-  ctx.training = true;
-  const LossConfig& w = config_.loss;
-  zero_grads(params_, *ctx.pool);
-  joint_map_.to_output(batch.joints, &target_);
-  // Robot branch: its joint terms only (the consistency target is stop_grad(e_r)).
-  const auto r = robot_.forward(ctx, batch.robot);
-  const auto [mse_r, hinge_r] =
-      joint_terms(joint_map_, w, w.robot_weight, *r.joints, target_, &theta_, &d_theta_, &d_out_r_);
-  robot_.backward(ctx, empty_, d_out_r_);
-  // Human branch: joint terms + consistency MSE(e_h, e_r), gradient into e_h only.
-  const auto h = human_.forward(ctx, batch.human);
-  const double consistency = mse_loss(*h.embedding, *r.embedding, &d_emb_h_);
-  scale(&d_emb_h_, w.consistency_weight);
-  const auto [mse_h, hinge_h] =
-      joint_terms(joint_map_, w, w.human_weight, *h.joints, target_, &theta_, &d_theta_, &d_out_h_);
-  const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);  // theta_ is human's
-  human_.backward(ctx, d_emb_h_, d_out_h_);
-  reduce(params_);
-  optimizer_->step(*ctx.pool);
-  ctx.training = was_training;
   (void)rng;  // no dropout in TeachNet
-  const double total = w.robot_weight * mse_r + w.human_weight * mse_h +
-                       w.consistency_weight * consistency + w.joint_limit_weight * (hinge_r + hinge_h);
-  return {{"total", total},          {"joint_robot", mse_r},       {"joint_human", mse_h},
-          {"consistency", consistency}, {"joint_limit", hinge_r + hinge_h}, {"joint_rad", joint_rad}};
+  const LossConfig& w = config_.loss;
+  TrainStep step(ctx, reduce);
+  return step.update(*optimizer_, [&] {
+    joint_map_.to_output(batch.joints, &target_);
+    // Robot branch: its joint terms only (the consistency target is stop_grad(e_r)).
+    const auto r = robot_.forward(ctx, batch.robot);
+    const auto [mse_r, hinge_r] = joint_terms(joint_map_, w, w.robot_weight, *r.joints, target_,
+                                              &theta_, &d_theta_, &d_out_r_);
+    robot_.backward(ctx, empty_, d_out_r_);
+    // Human branch: joint terms + consistency MSE(e_h, e_r), gradient into e_h only.
+    const auto h = human_.forward(ctx, batch.human);
+    const double consistency = mse_loss(*h.embedding, *r.embedding, &d_emb_h_);
+    scale(&d_emb_h_, w.consistency_weight);
+    const auto [mse_h, hinge_h] = joint_terms(joint_map_, w, w.human_weight, *h.joints, target_,
+                                              &theta_, &d_theta_, &d_out_h_);
+    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);  // theta_ is human's
+    human_.backward(ctx, d_emb_h_, d_out_h_);
+    const double total = w.robot_weight * mse_r + w.human_weight * mse_h +
+                         w.consistency_weight * consistency +
+                         w.joint_limit_weight * (hinge_r + hinge_h);
+    return std::vector<LossTerm>{{"total", total},
+                                 {"joint_robot", mse_r},
+                                 {"joint_human", mse_h},
+                                 {"consistency", consistency},
+                                 {"joint_limit", hinge_r + hinge_h},
+                                 {"joint_rad", joint_rad}};
+  });
 }
 
 const Tensor& TeachNetModel::predict_joints(ExecContext& ctx, const Batch& batch) {
