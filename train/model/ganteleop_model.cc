@@ -2,40 +2,26 @@
 
 #include "nn/layers/tensor_ops.h"
 #include "train/losses/bce_with_logits_loss.h"
-#include "train/losses/transteleop_loss.h"
-#include "train/model/release_joint_map.h"
 #include "train/model/train_step.h"
 
 namespace transteleop {
 
-namespace {
-void scale(Tensor* t, double w) {
-  for (int64_t i = 0; i < t->size(); ++i) (*t)[i] *= float(w);
-}
-}  // namespace
-
 GanteleopModel::GanteleopModel(const ModelConfig& config)
-    : config_(config),
+    : ModelBase(config),
       gen_(config.net),
-      disc_(config.discriminator, config.discriminator.conditional ? 2 : 1),
-      joint_map_(release_joint_map(config.joint_output)) {
+      disc_(config.discriminator, config.discriminator.conditional ? 2 : 1) {
   TT_CHECK(config.net.decoder, "GANteleop's generator needs its decoder");
   // Prefixed as in params(), so the two optimizers' state names are distinct.
-  append_params("gen.", gen_.params(), &g_params_);
-  append_params("disc.", disc_.params(), &d_params_);
-  g_opt_ = config.optimizer.make(g_params_);
-  d_opt_ = config.discriminator_optimizer.make(d_params_);
+  std::vector<ParamRef> g_params, d_params;
+  append_params("gen.", gen_.params(), &g_params);
+  append_params("disc.", disc_.params(), &d_params);
+  add_optimizer(config.optimizer, std::move(g_params));                // kGenerator
+  add_optimizer(config.discriminator_optimizer, std::move(d_params));  // kDiscriminator
 }
 
 void GanteleopModel::init(Rng* rng) {
   gen_.init(rng);
-  init_release_params(d_params_, rng);
-}
-
-std::vector<ParamRef> GanteleopModel::params() {
-  std::vector<ParamRef> p = g_params_;
-  p.insert(p.end(), d_params_.begin(), d_params_.end());
-  return p;
+  init_release_params(optimizer(kDiscriminator).params(), rng);
 }
 
 std::vector<ParamRef> GanteleopModel::buffers() {
@@ -60,7 +46,7 @@ std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& 
   const Tensor& fake = *out.image;
 
   // 2. Discriminator step on real and (detached) generated images.
-  const auto [d_real, d_fake] = step.update(*d_opt_, [&] {
+  const auto [d_real, d_fake] = step.update(optimizer(kDiscriminator), [&] {
     const Tensor& real_logits = disc_.forward(ctx, d_input(batch.human, batch.robot, &real_in_));
     ones_.resize(real_logits.shape());
     ones_.fill(1.f);
@@ -76,26 +62,21 @@ std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& 
   });
 
   // 3. Generator step: hand loss + adversarial loss through the updated D.
-  return step.update(*g_opt_, [&] {
+  return step.update(optimizer(kGenerator), [&] {
     const double gan = bce_with_logits_loss(
         disc_.forward(ctx, d_input(batch.human, fake, &fake_in_)), ones_, &d_logits_);
     scale(&d_logits_, w.gan_weight);
     disc_.backward(ctx, d_logits_, &d_fake_in_);
-    const Tensor* d_adv = &d_fake_in_;  // dL_G/dIhat of the adversarial term
+    const Tensor* d_adv = &d_fake_in_;        // dL_G/dIhat of the adversarial term
     if (config_.discriminator.conditional) {  // keep the image channel's gradient
       concat_backward(d_fake_in_, batch.human.shape(), fake.shape(), &scratch_, &d_fake_);
       d_adv = &d_fake_;
     }
     joint_map_.to_output(batch.joints, &target_out_);
-    HandLossWeights hw;
-    hw.recon = w.recon_weight;
-    hw.joint = w.joint_weight;
-    hw.norm = w.recon_norm;
-    const HandLoss l = hand_loss(hw, fake, *out.joints, batch.robot, batch.alpha, target_out_,
-                                 &d_image_, &d_joints_);
+    const HandLoss l = hand_loss(hand_loss_weights(), fake, *out.joints, batch.robot, batch.alpha,
+                                 target_out_, &d_image_, &d_joints_);
     accumulate(ctx, *d_adv, &d_image_);
-    joint_map_.to_radians(*out.joints, &theta_);
-    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
+    const double rad = joint_rad(*out.joints, batch);
     gen_.backward(ctx, d_image_, d_joints_);
     return std::vector<LossTerm>{{"total", l.total + w.gan_weight * gan},
                                  {"recon", l.recon},
@@ -103,14 +84,12 @@ std::vector<LossTerm> GanteleopModel::train_step(ExecContext& ctx, const Batch& 
                                  {"gan", gan},
                                  {"d_real", d_real},
                                  {"d_fake", d_fake},
-                                 {"joint_rad", joint_rad}};
+                                 {"joint_rad", rad}};
   });
 }
 
 const Tensor& GanteleopModel::predict_joints(ExecContext& ctx, const Batch& batch) {
-  Rng unused(0);  // dropout draws only in training mode
-  joint_map_.to_radians(*gen_.forward(ctx, batch.human, &unused).joints, &theta_);
-  return theta_;
+  return predict_radians(ctx, gen_, batch.human);
 }
 
 }  // namespace transteleop

@@ -16,18 +16,16 @@
 // 10 as Transteleop.
 #pragma once
 
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "nn/net/patch_discriminator.h"
 #include "nn/net/transteleop_net.h"
-#include "train/model/model.h"
-#include "train/model/model_config.h"
+#include "train/model/model_base.h"
 
 namespace transteleop {
 
-class GanteleopModel : public Model {
+class GanteleopModel : public ModelBase {
  public:
   explicit GanteleopModel(const ModelConfig& config);
 
@@ -37,24 +35,20 @@ class GanteleopModel : public Model {
   std::vector<LossTerm> train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                    const GradReducer& reduce) override;
   const Tensor& predict_joints(ExecContext& ctx, const Batch& batch) override;
-  std::vector<ParamRef> params() override;  // gen.* then disc.*
-  std::vector<ParamRef> buffers() override;
-  std::vector<Optimizer*> optimizers() override { return {g_opt_.get(), d_opt_.get()}; }
+  std::vector<ParamRef> buffers() override;  // params() and optimizers(): gen.* then disc.*
 
  private:
+  static constexpr int kGenerator = 0, kDiscriminator = 1;  // optimizer(i)
+
   // D's input for image y: y itself, or (human, y) stacked when conditional.
   const Tensor& d_input(const Tensor& human, const Tensor& y, Tensor* buf) const;
 
-  ModelConfig config_;
   TransteleopNet gen_;
   PatchDiscriminator disc_;
-  JointOutputMap joint_map_;
-  std::vector<ParamRef> g_params_, d_params_;
-  std::unique_ptr<Optimizer> g_opt_, d_opt_;
-  Tensor real_in_, fake_in_;         // (N, Cin, 96, 96) D inputs when conditional
-  Tensor ones_, zeros_, d_logits_;   // (N, 1, 22, 22)
+  Tensor real_in_, fake_in_;             // (N, Cin, 96, 96) D inputs when conditional
+  Tensor ones_, zeros_, d_logits_;       // (N, 1, 22, 22)
   Tensor d_fake_in_, d_fake_, scratch_;  // gradients w.r.t. D's input and G's image
-  Tensor target_out_, d_image_, d_joints_, theta_;
+  Tensor target_out_, d_image_, d_joints_;
 };
 
 }  // namespace transteleop

@@ -1,7 +1,6 @@
 #include "train/model/robotonly_model.h"
 
 #include "train/losses/mse_loss.h"
-#include "train/model/release_joint_map.h"
 #include "train/model/train_step.h"
 
 namespace transteleop {
@@ -14,34 +13,28 @@ TransteleopConfig without_decoder(TransteleopConfig c) {
 }  // namespace
 
 RobotonlyModel::RobotonlyModel(const ModelConfig& config)
-    : config_(config),
-      net_(without_decoder(config.net)),
-      joint_map_(release_joint_map(config.joint_output)) {
+    : ModelBase(config), net_(without_decoder(config.net)) {
   TT_CHECK(net_.config().joints == joint_map_.joints(), "joint count ", net_.config().joints);
-  params_ = net_.params();
-  optimizer_ = config.optimizer.make(params_);
+  add_optimizer(config.optimizer, net_.params());
 }
 
 std::vector<LossTerm> RobotonlyModel::train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                                  const GradReducer& reduce) {
   TrainStep step(ctx, reduce);
-  return step.update(*optimizer_, [&] {
+  return step.update(optimizer(0), [&] {
     const auto out = net_.forward(ctx, batch.robot, rng);
     joint_map_.to_output(batch.joints, &target_out_);
     const double joint = mse_loss(*out.joints, target_out_, &d_joints_);
     const float w = float(config_.loss.joint_weight);
-    for (int64_t i = 0; i < d_joints_.size(); ++i) d_joints_[i] *= w;
-    joint_map_.to_radians(*out.joints, &theta_);
-    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);
+    scale(&d_joints_, w);
+    const double rad = joint_rad(*out.joints, batch);
     net_.backward(ctx, no_image_, d_joints_);
-    return std::vector<LossTerm>{{"total", w * joint}, {"joint", joint}, {"joint_rad", joint_rad}};
+    return std::vector<LossTerm>{{"total", w * joint}, {"joint", joint}, {"joint_rad", rad}};
   });
 }
 
 const Tensor& RobotonlyModel::predict_joints(ExecContext& ctx, const Batch& batch) {
-  Rng unused(0);  // dropout draws only in training mode
-  joint_map_.to_radians(*net_.forward(ctx, batch.robot, &unused).joints, &theta_);
-  return theta_;
+  return predict_radians(ctx, net_, batch.robot);
 }
 
 }  // namespace transteleop

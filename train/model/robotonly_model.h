@@ -1,21 +1,19 @@
-// Robotonly (docs/paper_facts.md §1 baselines): Transteleop's encoder, embedding and joint module fed
-// the robot image (one fixed frontal view) instead of the human one; no decoder.
+// Robotonly (docs/paper_facts.md §1 baselines): Transteleop's encoder, embedding and joint module
+// fed the robot image (one fixed frontal view) instead of the human one; no decoder.
 //   robot (N, 1, 96, 96) -> [STN] -> encoder -> Z_pose -> Z_R -> joint output (N, 22)
 //   L = lambda_joint * MSE(out, target), target in the joint_output convention (joint_output.h).
 // The upper bound of the comparison: the network sees the robot hand whose joints it predicts.
 #pragma once
 
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "nn/net/transteleop_net.h"
-#include "train/model/model.h"
-#include "train/model/model_config.h"
+#include "train/model/model_base.h"
 
 namespace transteleop {
 
-class RobotonlyModel : public Model {
+class RobotonlyModel : public ModelBase {
  public:
   explicit RobotonlyModel(const ModelConfig& config);
 
@@ -26,17 +24,11 @@ class RobotonlyModel : public Model {
                                    const GradReducer& reduce) override;
   // Reads batch.robot.
   const Tensor& predict_joints(ExecContext& ctx, const Batch& batch) override;
-  std::vector<ParamRef> params() override { return params_; }
   std::vector<ParamRef> buffers() override { return net_.buffers(); }
-  std::vector<Optimizer*> optimizers() override { return {optimizer_.get()}; }
 
  private:
-  ModelConfig config_;
   TransteleopNet net_;
-  JointOutputMap joint_map_;
-  std::vector<ParamRef> params_;
-  std::unique_ptr<Optimizer> optimizer_;
-  Tensor target_out_, d_joints_, theta_, no_image_;  // (N, 22) each; no_image_ stays empty
+  Tensor target_out_, d_joints_, no_image_;  // (N, 22) each; no_image_ stays empty
 };
 
 }  // namespace transteleop

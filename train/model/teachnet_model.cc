@@ -2,7 +2,6 @@
 
 #include "train/losses/joint_limit_loss.h"
 #include "train/losses/mse_loss.h"
-#include "train/model/release_joint_map.h"
 #include "train/model/train_step.h"
 
 namespace transteleop {
@@ -12,25 +11,19 @@ TeachNetConfig with_joints(TeachNetConfig c, int joints) {
   c.joints = joints;
   return c;
 }
-void scale(Tensor* t, double w) {
-  for (int64_t i = 0; i < t->size(); ++i) (*t)[i] *= float(w);
-}
-void add_scaled(const Tensor& g, double w, Tensor* acc) {
-  for (int64_t i = 0; i < g.size(); ++i) (*acc)[i] += float(w) * g[i];
-}
 }  // namespace
 
 TeachNetModel::TeachNetModel(const ModelConfig& config)
-    : config_(config),
+    : ModelBase(config),
       human_(with_joints(config.teachnet, 22)),
-      robot_(with_joints(config.teachnet, 22)),
-      joint_map_(release_joint_map(config.joint_output)) {
-  append_params("human.", human_.params(), &params_);
-  append_params("robot.", robot_.params(), &params_);
-  optimizer_ = config.optimizer.make(params_);
+      robot_(with_joints(config.teachnet, 22)) {
+  std::vector<ParamRef> params;
+  append_params("human.", human_.params(), &params);
+  append_params("robot.", robot_.params(), &params);
+  add_optimizer(config.optimizer, std::move(params));
 }
 
-void TeachNetModel::init(Rng* rng) { init_release_params(params_, rng); }
+void TeachNetModel::init(Rng* rng) { init_release_params(params(), rng); }
 
 std::vector<ParamRef> TeachNetModel::buffers() {
   std::vector<ParamRef> b;
@@ -59,20 +52,20 @@ std::vector<LossTerm> TeachNetModel::train_step(ExecContext& ctx, const Batch& b
   (void)rng;  // no dropout in TeachNet
   const LossConfig& w = config_.loss;
   TrainStep step(ctx, reduce);
-  return step.update(*optimizer_, [&] {
+  return step.update(optimizer(0), [&] {
     joint_map_.to_output(batch.joints, &target_);
     // Robot branch: its joint terms only (the consistency target is stop_grad(e_r)).
     const auto r = robot_.forward(ctx, batch.robot);
     const auto [mse_r, hinge_r] = joint_terms(joint_map_, w, w.robot_weight, *r.joints, target_,
-                                              &theta_, &d_theta_, &d_out_r_);
+                                              &angles_, &d_angles_, &d_out_r_);
     robot_.backward(ctx, empty_, d_out_r_);
     // Human branch: joint terms + consistency MSE(e_h, e_r), gradient into e_h only.
     const auto h = human_.forward(ctx, batch.human);
     const double consistency = mse_loss(*h.embedding, *r.embedding, &d_emb_h_);
     scale(&d_emb_h_, w.consistency_weight);
     const auto [mse_h, hinge_h] = joint_terms(joint_map_, w, w.human_weight, *h.joints, target_,
-                                              &theta_, &d_theta_, &d_out_h_);
-    const double joint_rad = mse_loss<float>(theta_, batch.joints, nullptr);  // theta_ is human's
+                                              &angles_, &d_angles_, &d_out_h_);
+    const double rad = joint_rad(*h.joints, batch);
     human_.backward(ctx, d_emb_h_, d_out_h_);
     const double total = w.robot_weight * mse_r + w.human_weight * mse_h +
                          w.consistency_weight * consistency +
@@ -82,13 +75,12 @@ std::vector<LossTerm> TeachNetModel::train_step(ExecContext& ctx, const Batch& b
                                  {"joint_human", mse_h},
                                  {"consistency", consistency},
                                  {"joint_limit", hinge_r + hinge_h},
-                                 {"joint_rad", joint_rad}};
+                                 {"joint_rad", rad}};
   });
 }
 
 const Tensor& TeachNetModel::predict_joints(ExecContext& ctx, const Batch& batch) {
-  joint_map_.to_radians(*human_.forward(ctx, batch.human).joints, &theta_);
-  return theta_;
+  return radians(*human_.forward(ctx, batch.human).joints);
 }
 
 }  // namespace transteleop

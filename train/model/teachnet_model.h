@@ -10,17 +10,15 @@
 // predict_joints uses the human branch (the teleoperation path).
 #pragma once
 
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "nn/net/teachnet_branch.h"
-#include "train/model/model.h"
-#include "train/model/model_config.h"
+#include "train/model/model_base.h"
 
 namespace transteleop {
 
-class TeachNetModel : public Model {
+class TeachNetModel : public ModelBase {
  public:
   explicit TeachNetModel(const ModelConfig& config);
 
@@ -30,18 +28,12 @@ class TeachNetModel : public Model {
   std::vector<LossTerm> train_step(ExecContext& ctx, const Batch& batch, Rng* rng,
                                    const GradReducer& reduce) override;
   const Tensor& predict_joints(ExecContext& ctx, const Batch& batch) override;
-  std::vector<ParamRef> params() override { return params_; }
   std::vector<ParamRef> buffers() override;
-  std::vector<Optimizer*> optimizers() override { return {optimizer_.get()}; }
 
  private:
-  ModelConfig config_;
   TeachNetBranch human_, robot_;
-  JointOutputMap joint_map_;
-  std::vector<ParamRef> params_;
-  std::unique_ptr<Optimizer> optimizer_;
   // (N, 22): targets, joint gradients, angles and their hinge gradients; (N, E): embeddings
-  Tensor target_, d_out_h_, d_out_r_, theta_, d_theta_, d_emb_h_, empty_;
+  Tensor target_, d_out_h_, d_out_r_, angles_, d_angles_, d_emb_h_, empty_;
 };
 
 }  // namespace transteleop
