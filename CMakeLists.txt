@@ -17,7 +17,9 @@ if(TT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-if(TT_NATIVE AND NOT TT_SANITIZE)
+# The sanitizer build keeps -march=native too: the AVX2 and AVX-512 kernel paths are the ones the
+# Release build runs, so they are the ones ASan and UBSan must see.
+if(TT_NATIVE)
   add_compile_options(-march=native)
 endif()
 

@@ -5,7 +5,8 @@
 # 2. fetches the human hand mesh (WebXR generic-hand, MIT) from the npm registry into
 #    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256,
 # 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build of the tests and the
-#    CLI in build-asan/; --cli: only the transteleop command, which is all the demo runs).
+#    CLI in build-asan/, for this CPU as the Release build is, so the sanitizers see the AVX2 and
+#    AVX-512 kernels; --cli: only the transteleop command, which is all the demo runs).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -18,7 +19,7 @@ for arg in "$@"; do
     --asan) asan=1 ;;
     --no-build) build=0 ;;
     --cli) cli_only=1 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$arg' (valid: --asan, --cli, --no-build)" >&2; exit 2 ;;
   esac
 done

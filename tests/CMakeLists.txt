@@ -21,6 +21,9 @@ endfunction()
 
 tt_test_binary(core_tests core tt_core)
 tt_test_binary(nn_tests nn tt_nn)
+# Whether the kernels were built for this CPU (-march=native): the one test that checks it.
+set_source_files_properties(nn/kernels/native_build_test.cc
+  PROPERTIES COMPILE_DEFINITIONS TT_NATIVE_BUILD=$<BOOL:${TT_NATIVE}>)
 tt_test_binary(render_tests render tt_render tt_cli)
 add_dependencies(render_tests transteleop)
 tt_test_binary(dataset_tests dataset tt_dataset tt_cli)
