@@ -2,7 +2,6 @@
 // what is wrong and the closest valid name.
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -11,6 +10,7 @@
 #include "dataset/retargeter.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
+#include "tests/render/robot_test_support.h"
 
 namespace transteleop {
 namespace {
@@ -96,8 +96,9 @@ TEST_F(HandMappingTest, ShippedShadowMapLoads) {
 }
 
 TEST_F(HandMappingTest, ShippedMapFitsTheRealShadowUrdf) {
-  const std::string urdf = std::string(TT_SHARED_DIR) + "/assets/shadow_hand_e3m5/shadowhand_right_E3M5.urdf";
-  if (!std::filesystem::exists(urdf)) GTEST_SKIP() << "no " << urdf;
+  // A missing URDF fails the test, naming the file and how to point the build at it.
+  ASSERT_TRUE(testing_support::shadow_urdf_present());
+  const std::string urdf = testing_support::shadow_urdf_path();
   RobotLoadOptions options;
   options.load_meshes = false;
   const RobotModel real = load_robot_model(urdf, options);

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
 #include <numeric>
 #include <random>
 #include <set>
@@ -11,6 +10,7 @@
 #include "core/error.h"
 #include "dataset/pose_sampler.h"
 #include "render/human_hand_skinning.h"
+#include "tests/render/human_hand_test_support.h"
 
 namespace transteleop {
 namespace {
@@ -176,12 +176,12 @@ TEST(PoseSamplerTest, PrototypesAreDistinguishable) {
 
 // Pinch prototypes bring the thumb tip to the finger tip on the real hand mesh.
 TEST(PoseSamplerTest, PinchesTouchOnTheHumanHandModel) {
-  const std::string path = default_human_hand_path(HandSide::kRight);
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path << " (scripts/setup.sh)";
-  const HumanHandModel model = HumanHandModel::load(path, HandSide::kRight);
+  // A missing mesh fails the test, naming the file and how to fetch it.
+  const HumanHandModel* model = testing_support::generic_hand(HandSide::kRight);
+  ASSERT_NE(model, nullptr);
   auto tip_distance_mm = [&](const char* prototype, BigHandKeypoint other) {
     std::array<Eigen::Vector3d, kNumBigHandKeypoints> kp;
-    pose_human_hand_keypoints(model, prototype_pose(pose_prototype_index(prototype)), &kp);
+    pose_human_hand_keypoints(*model, prototype_pose(pose_prototype_index(prototype)), &kp);
     return 1e3 * (kp[static_cast<int>(BigHandKeypoint::kTTIP)] - kp[static_cast<int>(other)]).norm();
   };
   EXPECT_LT(tip_distance_mm("pinch_index", BigHandKeypoint::kITIP), 20.0);
