@@ -2,6 +2,9 @@
 // field is a function of (seed), so two calls with the same seed give the same bytes.
 #pragma once
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "dataset/sample.h"
+#include "tests/core/temp_dir.h"
 
 namespace transteleop::testing {
 
@@ -68,9 +72,27 @@ inline std::string read_bytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-// A fresh, empty directory under the system temp dir, named after the running test.
+// A fresh, empty directory for the running test, <scratch>/<suite>.<test>/<name>, where scratch
+// is one TempDir (tests/core/temp_dir.h) per test program, removed when the program exits. ctest
+// runs every test in its own process, so there that is the end of the test; a directory that
+// several tests of one run share (made once, in a function-local static) stays until the end.
+// A second call with the same name in the same test empties the directory again.
 inline std::string fresh_test_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tt_dataset_" + name);
+  // Removed only by the process that made it, not by a forked child that exits.
+  struct Scratch {
+    pid_t owner = ::getpid();
+    TempDir* dir = new TempDir();
+    ~Scratch() {
+      if (::getpid() == owner) delete dir;
+    }
+  };
+  static Scratch scratch;
+  std::string test = "outside_a_test";
+  if (const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info())
+    test = std::string(info->test_suite_name()) + "." + info->name();
+  for (char& c : test)
+    if (c == '/') c = '_';
+  const std::filesystem::path dir = scratch.dir->path() / test / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();

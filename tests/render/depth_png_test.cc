@@ -1,28 +1,22 @@
 #include "render/depth_png.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
 #include "render/depth_renderer.h"
+#include "tests/core/temp_dir.h"
 
 namespace transteleop {
 namespace {
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() /
-          ("tt_depth_png_" + std::to_string(::getpid()) + "_" + name))
-      .string();
-}
 
 TEST(DepthPngTest, SixteenBitRoundTripInMillimetres) {
   cv::Mat1f depth(30, 40, 0.0f);
   for (int r = 0; r < 30; ++r)
     for (int c = 10; c < 40; ++c) depth(r, c) = 300.0f + 7.3f * r + 0.5f * c;
-  const std::string path = temp_path("roundtrip.png");
+  const TempDir dir;
+  const std::string path = (dir / "roundtrip.png").string();
   write_depth_png_mm(path, depth);
   const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED);
   EXPECT_EQ(raw.type(), CV_16UC1);
@@ -31,18 +25,18 @@ TEST(DepthPngTest, SixteenBitRoundTripInMillimetres) {
   const cv::Mat1f back_mm = read_depth_png_mm(path);
   EXPECT_EQ(back_mm(0, 0), 0.0f);
   EXPECT_NEAR(back_mm(29, 39), depth(29, 39), 0.5);
-  std::filesystem::remove(path);
 }
 
 TEST(DepthPngTest, BadFilesAreErrorsNamingThePath) {
-  const std::string missing = temp_path("missing.png");
+  const TempDir dir;
+  const std::string missing = (dir / "missing.png").string();
   try {
     read_depth_png_u16(missing);
     ADD_FAILURE();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(missing), std::string::npos);
   }
-  const std::string colour = temp_path("colour.png");
+  const std::string colour = (dir / "colour.png").string();
   write_png(colour, cv::Mat3b(4, 4, cv::Vec3b(1, 2, 3)));
   try {
     read_depth_png_u16(colour);
@@ -51,9 +45,10 @@ TEST(DepthPngTest, BadFilesAreErrorsNamingThePath) {
     EXPECT_NE(std::string(e.what()).find("16-bit single-channel"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("3 channel"), std::string::npos) << e.what();
   }
-  std::filesystem::remove(colour);
-  EXPECT_THROW(write_depth_png_mm("/nonexistent_dir_tt/x.png", cv::Mat1f(2, 2, 1.0f)), Error);
-  EXPECT_THROW(write_depth_png_mm(temp_path("empty.png"), cv::Mat1f()), Error);
+  EXPECT_THROW(
+      write_depth_png_mm((dir / "no_such_folder" / "x.png").string(), cv::Mat1f(2, 2, 1.0f)),
+      Error);
+  EXPECT_THROW(write_depth_png_mm((dir / "empty.png").string(), cv::Mat1f()), Error);
 }
 
 TEST(DepthPngTest, FalseColourHasBlackBackgroundAndDistinctNearFar) {

@@ -10,6 +10,7 @@
 
 #include "render/depth_png.h"
 #include "render/render_config.h"
+#include "tests/core/temp_dir.h"
 
 namespace transteleop {
 namespace {
@@ -30,14 +31,9 @@ CliRun run_cli(const std::string& args) {
   return {WEXITSTATUS(status), out};
 }
 
-std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tt_render_cmd_" + name + "_" + std::to_string(getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
-}
-
 TEST(RenderCommand, RobotFrameAndCropAreWritten) {
-  const std::string out = temp_dir("robot");
+  const TempDir dir;
+  const std::string out = (dir / "robot").string();
   const CliRun r = run_cli("render --hand robot --joints rh_FFJ3=0.8,rh_FFJ2=0.8 --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat1f full = read_depth_png_mm(out + "/robot_depth.png");
@@ -58,29 +54,29 @@ TEST(RenderCommand, RobotFrameAndCropAreWritten) {
   EXPECT_GT(hand, 96 * 96 / 10);
   EXPECT_NE(r.output.find("\"keypoints_crop_px\""), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(out + "/robot_crop_view.png"));
-  std::filesystem::remove_all(out);
 }
 
 TEST(RenderCommand, HumanFrameWithNoiseIsSeeded) {
-  const std::string a = temp_dir("human_a"), b = temp_dir("human_b");
+  const TempDir dir;
+  const std::string a = (dir / "human_a").string(), b = (dir / "human_b").string();
   ASSERT_EQ(run_cli("render --hand human --pose index_pip_flexion=1.0 --seed 5 --out " + a).exit_code, 0);
   ASSERT_EQ(run_cli("render --hand human --pose index_pip_flexion=1.0 --seed 5 --out " + b).exit_code, 0);
   const cv::Mat1f da = read_depth_png_mm(a + "/human_depth.png");
   const cv::Mat1f db = read_depth_png_mm(b + "/human_depth.png");
   EXPECT_EQ(cv::norm(da, db, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::countNonZero(da), 5000);
-  std::filesystem::remove_all(a);
-  std::filesystem::remove_all(b);
 }
 
 TEST(RenderCommand, BadInputGivesClearErrors) {
-  CliRun r = run_cli("render --hand robot --joints rh_FFJ33=0.1 --out " + temp_dir("bad"));
+  const TempDir dir;
+  const std::string out = (dir / "bad").string();
+  CliRun r = run_cli("render --hand robot --joints rh_FFJ33=0.1 --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("rh_FFJ3"), std::string::npos) << r.output;  // closest valid name
-  r = run_cli("render --hand robot --strict --joints rh_FFJ3=3.0 --out " + temp_dir("bad"));
+  r = run_cli("render --hand robot --strict --joints rh_FFJ3=3.0 --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("rh_FFJ3"), std::string::npos) << r.output;
-  r = run_cli("render --hand human --pose index_pip_flexon=1 --out " + temp_dir("bad"));
+  r = run_cli("render --hand human --pose index_pip_flexon=1 --out " + out);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("index_pip_flexion"), std::string::npos) << r.output;
   r = run_cli("render --hand hman");
@@ -91,7 +87,6 @@ TEST(RenderCommand, BadInputGivesClearErrors) {
   r = run_cli("render --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("--joints"), std::string::npos);
-  std::filesystem::remove_all(temp_dir("bad"));
 }
 
 TEST(RenderConfig, ShippedDefaultConfigMatchesBuiltInDefaults) {

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <Eigen/Core>
 #include <cmath>
@@ -15,31 +14,19 @@
 
 #include "render/mesh.h"
 #include "render/robot_model.h"
+#include "tests/core/temp_dir.h"
 
 namespace transteleop::testing_support {
 
-// A fresh directory under the system temp dir, removed with everything in it at scope exit.
+// A TempDir (tests/core/temp_dir.h) with the path as a string and a file writer.
 class TempDir {
  public:
-  explicit TempDir(const std::string& tag) {
-    static int counter = 0;
-    path_ =
-        std::filesystem::temp_directory_path() /
-        ("tt_robot_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
+  explicit TempDir(const std::string& tag) : dir_(tag) {}
 
-  std::string path() const { return path_.string(); }
+  std::string path() const { return dir_.path().string(); }
   // Writes `text` to path()/relative (creating directories) and returns the full path.
   std::string write(const std::string& relative, const std::string& text) const {
-    const std::filesystem::path p = path_ / relative;
+    const std::filesystem::path p = dir_.path() / relative;
     std::filesystem::create_directories(p.parent_path());
     std::ofstream out(p, std::ios::binary);
     out << text;
@@ -47,7 +34,7 @@ class TempDir {
   }
 
  private:
-  std::filesystem::path path_;
+  transteleop::TempDir dir_;
 };
 
 inline std::string shadow_urdf_path() {

@@ -2,9 +2,6 @@
 // sample i is tests/dataset/test_pairs.h test_pair(1000 k + i), so contents are known and varied.
 #pragma once
 
-#include <gtest/gtest.h>
-#include <unistd.h>
-
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -50,19 +47,9 @@ inline void write_test_dataset(const std::string& dir, const std::vector<TestSha
   }
 }
 
-// Named after `name`, the running test and the process: ctest runs each test in its own process,
-// two at a time, and several tests share a fixture's name.
-inline std::string fresh_data_test_dir(const std::string& name) {
-  const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string unique = name + "_" + std::to_string(::getpid());
-  if (test) unique += std::string("_") + test->test_suite_name() + "_" + test->name();
-  for (char& c : unique)
-    if (c == '/') c = '_';
-  const auto dir = std::filesystem::temp_directory_path() / ("tt_train_data_" + unique);
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
+// A fresh, empty directory for the running test (fresh_test_dir: removed when the test program
+// exits).
+inline std::string fresh_data_test_dir(const std::string& name) { return fresh_test_dir(name); }
 
 // Flips `n` bytes in the middle of the file (XOR 0xFF).
 inline void flip_middle_bytes(const std::string& path, int n = 64) {
