@@ -5,7 +5,7 @@
 //   1. Palm frames. The same rule (hand_mapping.h, PalmFrameMapping) builds a frame H on the
 //      human keypoints and a frame R on the robot's mapped points at its neutral configuration
 //      (expressed in the palm link): origin at the wrist point, z = mean of the unit directions
-//      to the `forward` MCPs (REFERENCE: MCP-middle and MCP-ring), x = the radial direction made
+//      to the `forward` MCPs (section 4: MCP-middle and MCP-ring), x = the radial direction made
 //      orthogonal to z, y = z x x. A human direction u (any input frame) becomes the robot palm
 //      direction  R_palm_R * R_input_H^T * u.
 //   2. Rescaling, finger by finger, segment by segment: with robot segment lengths L_k = |p_k -
