@@ -1,7 +1,8 @@
 // bench/train: one full Transteleop train step (STN on, forward + backward + Adam(0.5, 0.999)),
 // for the compact and paper variants, at 1 and 2 threads, fp32 and bf16, and the same step in
-// PyTorch (tests/train/torch_reference.py bench, Debian's python3-torch) in the same run.
-// Prints median images/s, peak RSS and the ratio ours / PyTorch.
+// PyTorch (bench/torch_peer.py, Debian's python3-torch, tuned as its users run it) in the same
+// run. Prints median images/s, peak RSS, the ratio ours / PyTorch and the OpenBLAS kernel
+// PyTorch's linear layers ran on.
 //
 //   bench_train [--batch 32] [--steps 5] [--variants compact,paper] [--threads 1,2]
 //               [--rounds 1] [--no-bf16] [--no-direct] [--no-torch] [--fp32p]
@@ -127,32 +128,52 @@ std::vector<std::string> split(const std::string& s) {
 
 }  // namespace
 
-// Tuned malloc: keep large blocks (oneDNN's per-call packing buffers, PyTorch's activations) in
-// the heap instead of mmap/munmap per call, which costs a page fault per 4 KiB every step. Our
-// children inherit the mallopt calls of main(); the PyTorch child gets the same settings through
-// glibc's environment tunables (read at its start-up).
+// Tuned malloc: keep large blocks (oneDNN's per-call packing buffers, PyTorch's activations and
+// gradients) in the heap instead of mmap/munmap per call, which costs a page fault per 4 KiB
+// every step. Our children inherit the mallopt calls of main() (our steady-state step allocates
+// nothing, so these only cover oneDNN's buffers). The PyTorch child is tuned as PyTorch's users
+// tune glibc, through its environment tunables (read at its start-up): no mmap at all, and a trim
+// threshold above the machine's memory, so that the gradients and Adam temporaries freed at the
+// top of the heap (over 1 GiB a step for the paper variant's FC layers) stay for the next step
+// instead of being returned and faulted in again.
 constexpr int kMallocThreshold = 1 << 30;
+constexpr unsigned long long kTorchTrimThreshold = 1ULL << 36;
 const std::vector<std::string> kTunedMallocEnv{
-    "MALLOC_MMAP_THRESHOLD_=" + std::to_string(kMallocThreshold),
-    "MALLOC_TRIM_THRESHOLD_=" + std::to_string(kMallocThreshold)};
+    "GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=" + std::to_string(kTorchTrimThreshold)};
 
-// Runs the PyTorch peer; returns its images/s (0 on failure) and peak RSS.
-Result run_torch(const std::string& script, const std::string& variant, int threads, int batch,
-                 int steps, bool tuned_malloc) {
-  Result r;
+struct TorchResult : Result {
+  std::string blas;            // the peer's "blas ..." line: the OpenBLAS kernel it ran
+  double faults_per_step = 0;  // minor page faults per timed step
+};
+
+// The value after `key ` on the line of `out` that holds it; "" if none.
+std::string field(const std::string& out, const std::string& key) {
+  const auto pos = out.find(key + " ");
+  if (pos == std::string::npos) return "";
+  const auto begin = pos + key.size() + 1;
+  return out.substr(begin, out.find_first_of(" \n", begin) - begin);
+}
+
+// Runs the PyTorch peer; returns its images/s (0 on failure), peak RSS and OpenBLAS kernel.
+TorchResult run_torch(const std::string& script, const std::string& variant, int threads, int batch,
+                      int steps, bool tuned_malloc) {
+  TorchResult r;
   // torch.set_num_threads sets the OpenMP team only; Debian's torch multiplies its linear layers
-  // with OpenBLAS (pthread build), which otherwise takes every core: measured here, "1 thread"
-  // torch.mm ran at 96-121 GFLOP/s with OpenBLAS on 2 cores, 60-67 with OPENBLAS_NUM_THREADS=1.
+  // with OpenBLAS (pthread build), which otherwise takes every core. OPENBLAS_CORETYPE and
+  // OPENBLAS_L2_SIZE are the peer's own business (bench/torch_peer.py --blas).
   std::vector<std::string> env = tuned_malloc ? kTunedMallocEnv : std::vector<std::string>{};
   env.push_back("OPENBLAS_NUM_THREADS=" + std::to_string(threads));
   env.push_back("OMP_NUM_THREADS=" + std::to_string(threads));
   const std::string out = run_child([](int) {},
-                                    {"/usr/bin/python3", script, "bench", "--variant", variant,
-                                     "--threads", std::to_string(threads), "--batch",
-                                     std::to_string(batch), "--steps", std::to_string(steps)},
+                                    {"/usr/bin/python3", script, "--variant", variant, "--threads",
+                                     std::to_string(threads), "--batch", std::to_string(batch),
+                                     "--steps", std::to_string(steps)},
                                     &r.peak_rss_mb, &r.ok, env);
-  const auto pos = out.find("img_per_s ");
-  if (r.ok && pos != std::string::npos) r.img_per_s = std::stod(out.substr(pos + 10));
+  const std::string ips = field(out, "img_per_s"), faults = field(out, "minflt_per_step");
+  if (r.ok && !ips.empty()) r.img_per_s = std::stod(ips);
+  if (r.ok && !faults.empty()) r.faults_per_step = std::stod(faults);
+  const auto blas = out.find("blas ");
+  if (blas != std::string::npos) r.blas = out.substr(blas + 5, out.find('\n', blas) - blas - 5);
   return r;
 }
 
@@ -221,19 +242,22 @@ int main(int argc, char** argv) {
   // The PyTorch peer sits in the source tree; __FILE__ is this file's path at build time.
   std::string script = __FILE__;
   const auto at = script.rfind("bench/train.cc");
-  script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/tests/train/torch_reference.py";
+  script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/bench/torch_peer.py";
   std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up), %d round(s)\n",
               batch, steps, rounds);
   std::printf("CPU: %s; oneDNN ISA %s; bf16 kernels %s; Winograd kernels %s\n", cpu_model().c_str(),
               onednn_cpu_isa(), bf16_kernels_native() ? "native" : "none (bf16 emulated: slower than fp32)",
               conv_winograd_available() ? "oneDNN's" : "ours (F(2x2, 3x3); oneDNN has none here)");
-  std::printf("PyTorch: 'torch' with the same malloc tuning as ours (the ratio's peer), 'torch-def'\n"
-              "with glibc's default malloc; load = 1-minute load average when the row was printed.\n"
+  std::printf("PyTorch: 'torch' with malloc tuned as its users tune it (the ratio's peer; 'flt/step' its\n"
+              "page faults per step), 'torch-def' with glibc's default malloc; both on the OpenBLAS kernel\n"
+              "printed below the table. load = 1-minute load average when the row was printed.\n"
               "With --rounds R every configuration (PyTorch and ours) runs once per round, in turn, and\n"
               "each row gives medians over the rounds; 'ratio' is the median of the per-round ratios\n"
               "ours / PyTorch (both measured minutes apart), 'min-max' its range.\n");
-  std::printf("%-8s %-7s %-5s %10s %8s %11s %8s %9s %6s %11s %5s\n", "variant", "threads", "prec",
-              "ours img/s", "ours MB", "torch img/s", "torch MB", "torch-def", "ratio", "min-max", "load");
+  std::printf("%-8s %-7s %-5s %10s %8s %11s %8s %8s %9s %6s %11s %5s\n", "variant", "threads", "prec",
+              "ours img/s", "ours MB", "torch img/s", "torch MB", "flt/step", "torch-def", "ratio", "min-max",
+              "load");
+  std::vector<std::string> torch_blas;  // the distinct kernels the PyTorch runs reported
   for (const std::string& v : variants) {
     const TransteleopVariant variant = v == "paper" ? TransteleopVariant::kPaper : TransteleopVariant::kCompact;
     for (int t : thread_counts) {
@@ -243,16 +267,19 @@ int main(int argc, char** argv) {
       if (fp32p) precs.push_back("fp32p");
       if (direct) precs.push_back("fp32d");
       if (bf16) precs.push_back("bf16");
-      std::vector<double> torch_ips, torch_mb, torch_def_ips;
+      std::vector<double> torch_ips, torch_mb, torch_faults, torch_def_ips;
       std::vector<std::vector<double>> ours_ips(precs.size()), ours_mb(precs.size()), ratios(precs.size());
       for (int round = 0; round < rounds; ++round) {
         double torch_now = 0;
         if (torch) {
-          const Result tr = run_torch(script, v, t, batch, steps, true);
-          const Result td = run_torch(script, v, t, batch, steps, false);
+          const TorchResult tr = run_torch(script, v, t, batch, steps, true);
+          const TorchResult td = run_torch(script, v, t, batch, steps, false);
           torch_now = tr.img_per_s;
           torch_ips.push_back(tr.img_per_s), torch_mb.push_back(tr.peak_rss_mb);
+          torch_faults.push_back(tr.faults_per_step);
           torch_def_ips.push_back(td.img_per_s);
+          for (const std::string& blas : {tr.blas, td.blas})
+            if (std::find(torch_blas.begin(), torch_blas.end(), blas) == torch_blas.end()) torch_blas.push_back(blas);
         }
         for (size_t k = 0; k < precs.size(); ++k) {
           const std::string& prec = precs[k];
@@ -277,12 +304,15 @@ int main(int argc, char** argv) {
                                                       *std::max_element(ratios[k].begin(), ratios[k].end())};
         char range[32];
         std::snprintf(range, sizeof range, "%.2f-%.2f", lo, hi);
-        std::printf("%-8s %-7d %-5s %10.2f %8.0f %11.2f %8.0f %9.2f %6.2f %11s %5.2f\n", v.c_str(), t,
+        std::printf("%-8s %-7d %-5s %10.2f %8.0f %11.2f %8.0f %8.0f %9.2f %6.2f %11s %5.2f\n", v.c_str(), t,
                     precs[k].c_str(), median(ours_ips[k]), median(ours_mb[k]), median(torch_ips),
-                    median(torch_mb), median(torch_def_ips), median(ratios[k]), range, load_average_1min());
+                    median(torch_mb), median(torch_faults), median(torch_def_ips), median(ratios[k]), range,
+                    load_average_1min());
       }
       std::fflush(stdout);
     }
   }
+  for (const std::string& blas : torch_blas)
+    std::printf("PyTorch's OpenBLAS: %s\n", blas.empty() ? "not reported (the peer failed?)" : blas.c_str());
   return 0;
 }
