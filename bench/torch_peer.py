@@ -81,10 +81,8 @@ def check_products():
 
 
 def check_blas():
-    import torch  # noqa: F401 (loads OpenBLAS the way the timed steps do)
-
+    error = check_products()  # loads torch, and with it OpenBLAS, as the timed steps do
     version, kernel = openblas_kernel()
-    error = check_products()
     print(f"{version} kernel {kernel}: {error or 'products check out'}")
     return 1 if error else 0
 
