@@ -1,14 +1,12 @@
 #!/usr/bin/env python3
 """Independent PyTorch implementation of the Transteleop generator (docs/paper_facts.md section 1),
-used to check the hand-written C++ backward and as the bench/train peer.
+used to check the hand-written C++ backward; bench/torch_peer.py times its train step.
 
   torch_reference.py dump OUT --variant compact --batch 2 --seed 0
       builds the network (STN on, dropout 0 so the run is deterministic, train-mode BN),
       runs one forward/backward of L = L_recon (keypoint-weighted L2) + 10 * MSE(joints) and
       writes weights, BN buffers before/after, the batch, the outputs, the loss and every
       parameter gradient to OUT (format below).
-  torch_reference.py bench --variant compact --batch 32 --threads 2 --steps 5
-      times the full train step (forward + backward + Adam(0.5, 0.999)), prints img/s.
 
 OUT format (little-endian): b"TTT1", u32 count, then per tensor: u32 name length, name bytes,
 u32 rank, u32 dims[rank], float32 values.
@@ -16,7 +14,6 @@ u32 rank, u32 dims[rank], float32 values.
 import argparse
 import struct
 import sys
-import time
 
 import torch
 import torch.nn as nn
@@ -231,35 +228,6 @@ def dump(args):
     print(f"wrote {len(out)} tensors, loss {loss.item():.6f}")
 
 
-def bench(args):
-    torch.set_num_threads(args.threads)
-    net = Transteleop(args.variant)
-    net.train()
-    opt = torch.optim.Adam(net.parameters(), lr=0.002, betas=(0.5, 0.999))
-    n = args.batch
-    x = torch.rand(n, 1, 96, 96) * 2 - 1
-    target = torch.rand(n, 1, 96, 96) * 2 - 1
-    alpha = torch.rand(n, 1, 96, 96)
-    tj = torch.rand(n, 22)
-
-    def step():
-        opt.zero_grad(set_to_none=False)
-        img, j = net(x)
-        loss_fn(img, j, target, alpha, tj).backward()
-        opt.step()
-
-    step()  # warm-up (allocations, oneDNN primitive creation)
-    times = []
-    for _ in range(args.steps):
-        t0 = time.perf_counter()
-        step()
-        times.append(time.perf_counter() - t0)
-    times.sort()
-    med = times[len(times) // 2]
-    print(f"torch {torch.__version__} variant {args.variant} threads {args.threads} batch {n} "
-          f"median_step_s {med:.4f} img_per_s {n / med:.2f}")
-
-
 def main():
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -270,13 +238,8 @@ def main():
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--eval", action="store_true", help="BN in eval mode (running statistics)")
     d.add_argument("--double", action="store_true", help="compute in float64 (dumped as float32)")
-    b = sub.add_parser("bench")
-    b.add_argument("--variant", default="compact")
-    b.add_argument("--batch", type=int, default=32)
-    b.add_argument("--threads", type=int, default=2)
-    b.add_argument("--steps", type=int, default=5)
     args = ap.parse_args()
-    dump(args) if args.cmd == "dump" else bench(args)
+    dump(args)
 
 
 if __name__ == "__main__":
