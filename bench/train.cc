@@ -239,10 +239,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // The PyTorch peer sits in the source tree; __FILE__ is this file's path at build time.
-  std::string script = __FILE__;
-  const auto at = script.rfind("bench/train.cc");
-  script = (at == 0 ? std::string(".") : script.substr(0, at)) + "/bench/torch_peer.py";
+  const std::string script = std::string(TT_SOURCE_DIR) + "/bench/torch_peer.py";
   std::printf("Transteleop train step, STN on, batch %d, median of %d steps (after 1 warm-up), %d round(s)\n",
               batch, steps, rounds);
   std::printf("CPU: %s; oneDNN ISA %s; bf16 kernels %s; Winograd kernels %s\n", cpu_model().c_str(),
