@@ -2,11 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
-using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
 
@@ -19,29 +18,20 @@ TensorD away_from_zero(const Shape& s, Rng* rng) {
 }
 
 template <typename Layer>
-void check_activation(const Layer& L, uint64_t seed) {
+void check_activation(const char* name, Layer L, uint64_t seed) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   Rng rng(seed);
-  TensorD x = away_from_zero({2, 3, 4, 5}, &rng);
-  TensorD r = random_tensor(x.shape(), &rng);
-  auto loss = [&] {
-    TensorD y;
-    typename Layer::Cache c;
-    L.forward(ctx, x, &y, &c);
-    return testing::dot(y, r);
-  };
-  TensorD y, dx;
-  typename Layer::Cache c;
-  L.forward(ctx, x, &y, &c);
-  L.backward(ctx, r, c, &dx);
-  EXPECT_GRADIENTS_OK(testing::check_gradients({{"x", &x, &dx}}, loss, &rng));
+  auto lc = testing::unary_case(name, L, {2, 3, 4, 5}, away_from_zero);
+  testing::check_layer_gradients(lc, ctx, &rng);
 }
 
-TEST(ActivationsTest, ReLU) { check_activation(ReLUT<double>{}, 41); }
-TEST(ActivationsTest, LeakyReLU) { check_activation(LeakyReLUT<double>(0.2), 42); }
-TEST(ActivationsTest, Tanh) { check_activation(TanhT<double>{}, 43); }
-TEST(ActivationsTest, Sigmoid) { check_activation(SigmoidT<double>{}, 44); }
+TEST(ActivationsTest, ReLU) { check_activation("ReLU", ReLUT<double>{}, 41); }
+TEST(ActivationsTest, LeakyReLU) {
+  check_activation("LeakyReLU(0.2)", LeakyReLUT<double>(0.2), 42);
+}
+TEST(ActivationsTest, Tanh) { check_activation("Tanh", TanhT<double>{}, 43); }
+TEST(ActivationsTest, Sigmoid) { check_activation("Sigmoid", SigmoidT<double>{}, 44); }
 
 TEST(ActivationsTest, InPlaceLeakyReLUMatchesOutOfPlace) {
   ThreadPool pool(2);

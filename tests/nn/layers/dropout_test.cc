@@ -2,33 +2,31 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
-using testing::random_tensor;
 using testing::TensorD;
 
+// The same mask at every evaluation of the loss: each forward draws it from a fresh Rng(7).
 TEST(DropoutTest, GradientsWithAFixedMask) {
   ThreadPool pool(1);
   ExecContext ctx(&pool);
   Rng rng(71);
   DropoutT<double> L(0.5);
-  TensorD x = random_tensor({3, 4, 2, 2}, &rng);
-  TensorD r = random_tensor(x.shape(), &rng);
-  auto loss = [&] {
-    Rng mask_rng(7);  // same mask every evaluation
-    TensorD y;
-    DropoutT<double>::Cache c;
-    L.forward(ctx, x, &y, &c, &mask_rng);
-    return testing::dot(y, r);
-  };
-  Rng mask_rng(7);
-  TensorD y, dx;
   DropoutT<double>::Cache c;
-  L.forward(ctx, x, &y, &c, &mask_rng);
-  L.backward(ctx, r, c, &dx);
-  EXPECT_GRADIENTS_OK(testing::check_gradients({{"x", &x, &dx}}, loss, &rng));
+  testing::LayerCase<double> lc;
+  lc.name = "Dropout(0.5)";
+  lc.inputs = {{"x", {3, 4, 2, 2}}};
+  lc.forward = [&](ExecContext& ctx, const std::vector<TensorD>& x, std::vector<TensorD>* y) {
+    Rng mask_rng(7);
+    y->resize(1);
+    L.forward(ctx, x[0], &(*y)[0], &c, &mask_rng);
+  };
+  lc.backward = [&](ExecContext& ctx, const std::vector<TensorD>& dy, std::vector<TensorD>* dx) {
+    L.backward(ctx, dy[0], c, &(*dx)[0]);
+  };
+  testing::check_layer_gradients(lc, ctx, &rng);
 }
 
 TEST(DropoutTest, DropsAboutPAndKeepsTheMeanInTraining) {

@@ -2,33 +2,24 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include <string>
+
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
-using testing::random_tensor;
 using testing::TensorD;
 
+// (The template's backward runs into a dx holding garbage: a reused buffer holds the last
+// step's values, and the backward must overwrite them.)
 TEST(ReflectionPad2dTest, Gradients) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   Rng rng(51);
   for (int pad : {1, 3}) {
     ReflectionPad2dT<double> L(pad);
-    TensorD x = random_tensor({2, 2, 5, 4}, &rng);
-    TensorD r = random_tensor({2, 2, 5 + 2 * pad, 4 + 2 * pad}, &rng);
-    auto loss = [&] {
-      TensorD y;
-      ReflectionPad2dT<double>::Cache c;
-      L.forward(ctx, x, &y, &c);
-      return testing::dot(y, r);
-    };
-    TensorD y, dx(x.shape());
-    dx.fill(1e30);  // the backward overwrites dx (a reused buffer holds the last step's values)
-    ReflectionPad2dT<double>::Cache c;
-    L.forward(ctx, x, &y, &c);
-    L.backward(ctx, r, c, &dx);
-    EXPECT_GRADIENTS_OK(testing::check_gradients({{"x", &x, &dx}}, loss, &rng));
+    auto lc = testing::unary_case("ReflectionPad2d(" + std::to_string(pad) + ")", L, {2, 2, 5, 4});
+    testing::check_layer_gradients(lc, ctx, &rng);
   }
 }
 

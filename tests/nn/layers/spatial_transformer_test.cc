@@ -1,19 +1,22 @@
 // The STN's affine grid and bilinear sampler: gradients to the image and to theta.
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "nn/layers/affine_grid.h"
 #include "nn/layers/grid_sample.h"
-#include "tests/nn/grad_check.h"
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
 using testing::random_tensor;
 using testing::TensorD;
 
-TensorD near_identity_theta(int n, Rng* rng) {
-  TensorD t({n, 6});
+// theta: (N, 6), the identity affine map plus uniform noise in [-0.3, 0.3].
+TensorD near_identity_theta(const Shape& s, Rng* rng) {
+  TensorD t(s);
   const double id[6] = {1, 0, 0, 0, 1, 0};
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < s[0]; ++i)
     for (int k = 0; k < 6; ++k) t[i * 6 + k] = id[k] + rng->uniform(-0.3, 0.3);
   return t;
 }
@@ -23,16 +26,17 @@ TEST(AffineGridTest, Gradients) {
   ExecContext ctx(&pool);
   Rng rng(91);
   AffineGridT<double> L(4, 5);
-  TensorD theta = near_identity_theta(2, &rng);
-  TensorD r = random_tensor({2, 4, 5, 2}, &rng);
-  auto loss = [&] {
-    TensorD g;
-    L.forward(ctx, theta, &g);
-    return testing::dot(g, r);
+  testing::LayerCase<double> lc;
+  lc.name = "AffineGrid(4, 5)";
+  lc.inputs = {{"theta", {2, 6}, near_identity_theta}};
+  lc.forward = [&](ExecContext& ctx, const std::vector<TensorD>& x, std::vector<TensorD>* y) {
+    y->resize(1);
+    L.forward(ctx, x[0], &(*y)[0]);
   };
-  TensorD dtheta;
-  L.backward(ctx, r, &dtheta);
-  EXPECT_GRADIENTS_OK(testing::check_gradients({{"theta", &theta, &dtheta}}, loss, &rng));
+  lc.backward = [&](ExecContext& ctx, const std::vector<TensorD>& dy, std::vector<TensorD>* dx) {
+    L.backward(ctx, dy[0], &(*dx)[0]);
+  };
+  testing::check_layer_gradients(lc, ctx, &rng);
 }
 
 TEST(AffineGridTest, IdentityThetaGivesPixelCentres) {
@@ -72,26 +76,23 @@ TEST(GridSampleTest, GradientsToImageAndTheta) {
   ExecContext ctx(&pool);
   Rng rng(93);
   const int N = 2, C = 2, H = 5, W = 6;
-  TensorD img = random_tensor({N, C, H, W}, &rng);
-  TensorD theta = near_identity_theta(N, &rng);
-  TensorD r = random_tensor({N, C, H, W}, &rng);
   AffineGridT<double> grid_layer(H, W);
   GridSampleT<double> sampler;
-  auto loss = [&] {
-    TensorD grid, y;
-    GridSampleT<double>::Cache c;
-    grid_layer.forward(ctx, theta, &grid);
-    sampler.forward(ctx, img, grid, &y, &c);
-    return testing::dot(y, r);
-  };
-  TensorD grid, y, dimg, dgrid, dtheta;
+  TensorD grid, dgrid;
   GridSampleT<double>::Cache c;
-  grid_layer.forward(ctx, theta, &grid);
-  sampler.forward(ctx, img, grid, &y, &c);
-  sampler.backward(ctx, r, c, &dimg, &dgrid);
-  grid_layer.backward(ctx, dgrid, &dtheta);
-  EXPECT_GRADIENTS_OK(
-      testing::check_gradients({{"image", &img, &dimg}, {"theta", &theta, &dtheta}}, loss, &rng));
+  testing::LayerCase<double> lc;
+  lc.name = "AffineGrid then GridSample";
+  lc.inputs = {{"image", {N, C, H, W}}, {"theta", {N, 6}, near_identity_theta}};
+  lc.forward = [&](ExecContext& ctx, const std::vector<TensorD>& x, std::vector<TensorD>* y) {
+    y->resize(1);
+    grid_layer.forward(ctx, x[1], &grid);
+    sampler.forward(ctx, x[0], grid, &(*y)[0], &c);
+  };
+  lc.backward = [&](ExecContext& ctx, const std::vector<TensorD>& dy, std::vector<TensorD>* dx) {
+    sampler.backward(ctx, dy[0], c, &(*dx)[0], &dgrid);
+    grid_layer.backward(ctx, dgrid, &(*dx)[1]);
+  };
+  testing::check_layer_gradients(lc, ctx, &rng);
 }
 
 }  // namespace
