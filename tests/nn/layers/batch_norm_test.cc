@@ -2,13 +2,47 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
-using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
+
+// The case of L with a fused activation of slope post_slope (1: none), in place (y aliases x)
+// when in_place, as the models' blocks run it. Draws gamma in [0.5, 1.5] and the running
+// variance in [0.5, 2].
+template <typename T>
+testing::LayerCase<T> bn_case(BatchNormT<T>& L, typename BatchNormT<T>::Cache* c,
+                              const Shape& shape, double post_slope, bool in_place) {
+  testing::LayerCase<T> lc;
+  lc.name = "BatchNorm(" + std::to_string(L.channels) + ") slope " + std::to_string(post_slope);
+  lc.inputs = {{"x", shape, testing::uniform_fill(-2, 2)}};
+  lc.params = L.params();
+  lc.init = [&L](Rng* rng) {
+    L.gamma = tensor_cast<T>(random_tensor(L.gamma.shape(), rng, 0.5, 1.5));
+    L.beta = tensor_cast<T>(random_tensor(L.beta.shape(), rng));
+    L.running_mean = tensor_cast<T>(random_tensor(L.running_mean.shape(), rng));
+    L.running_var = tensor_cast<T>(random_tensor(L.running_var.shape(), rng, 0.5, 2));
+  };
+  lc.forward = [&L, c, post_slope, in_place](ExecContext& ctx, const std::vector<TensorT<T>>& x,
+                                             std::vector<TensorT<T>>* y) {
+    *c = {};
+    y->resize(1);
+    TensorT<T>& out = (*y)[0];
+    if (in_place) out.copy_from(x[0]);
+    L.forward(ctx, in_place ? out : x[0], &out, c, T(post_slope));
+  };
+  lc.backward = [&L, c, post_slope](ExecContext& ctx, const std::vector<TensorT<T>>& dy,
+                                    std::vector<TensorT<T>>* dx) {
+    L.backward(ctx, dy[0], *c, &(*dx)[0], T(post_slope));
+  };
+  return lc;
+}
 
 void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slope = 1) {
   ThreadPool pool(2);
@@ -16,27 +50,16 @@ void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slop
   ctx.training = training;
   Rng rng(seed);
   BatchNormT<double> L(shape[1]);
-  L.gamma = random_tensor(L.gamma.shape(), &rng, 0.5, 1.5);
-  L.beta = random_tensor(L.beta.shape(), &rng);
-  L.running_mean = random_tensor(L.running_mean.shape(), &rng);
-  L.running_var = random_tensor(L.running_var.shape(), &rng, 0.5, 2);
-  TensorD x = random_tensor(shape, &rng, -2, 2);
-  TensorD r = random_tensor(shape, &rng);
-  const TensorD rm = L.running_mean, rv = L.running_var;
-  auto loss = [&] {
-    TensorD y;
-    BatchNormT<double>::Cache c;
-    L.forward(ctx, x, &y, &c, post_slope);
-    return testing::dot(y, r);
-  };
-  TensorD y, dx;
   BatchNormT<double>::Cache c;
-  L.forward(ctx, x, &y, &c, post_slope);
-  L.backward(ctx, r, c, &dx, post_slope);
-  std::vector<GradVar> vars{{"x", &x, &dx}, {"gamma", &L.gamma, &L.dgamma}, {"beta", &L.beta, &L.dbeta}};
-  EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng));
+  auto lc = bn_case(L, &c, shape, post_slope, false);
+  TensorD drawn_running_mean;
+  lc.init = [&, draw = lc.init](Rng* r) {
+    draw(r);
+    drawn_running_mean = L.running_mean;
+  };
+  testing::check_layer_gradients(lc, ctx, &rng);
   if (!training) {
-    EXPECT_EQ(testing::max_rel_diff(L.running_mean, rm), 0);
+    EXPECT_EQ(testing::max_rel_diff(L.running_mean, drawn_running_mean), 0);
   }
 }
 
@@ -49,6 +72,32 @@ TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) { check_bn({3, 2, 3, 2}, true,
 TEST(BatchNormTest, GradientsTrainFusedReLU) { check_bn({3, 2, 3, 2}, true, 37, 0); }
 TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) { check_bn({4, 5}, false, 38, 0.2); }
 
+// BatchNorm L followed by a separate (leaky) ReLU of slope `slope`, out of place.
+testing::LayerCase<float> bn_then_activation_case(BatchNorm& L, BatchNorm::Cache* c,
+                                                  const Shape& shape, float slope) {
+  testing::LayerCase<float> lc;
+  lc.name = "BatchNorm(" + std::to_string(L.channels) + ") then slope " + std::to_string(slope);
+  lc.inputs = {{"x", shape, testing::uniform_fill(-2, 2)}};
+  lc.params = L.params();
+  auto z = std::make_shared<Tensor>();  // the normalised, not yet activated values
+  lc.forward = [&L, c, z, slope](ExecContext& ctx, const std::vector<Tensor>& x,
+                                 std::vector<Tensor>* y) {
+    *c = {};
+    L.forward(ctx, x[0], z.get(), c);
+    y->resize(1);
+    Tensor& out = (*y)[0];
+    out.resize(z->shape());
+    for (int64_t i = 0; i < out.size(); ++i) out[i] = (*z)[i] > 0 ? (*z)[i] : slope * (*z)[i];
+  };
+  lc.backward = [&L, c, z, slope](ExecContext& ctx, const std::vector<Tensor>& dy,
+                                  std::vector<Tensor>* dx) {
+    Tensor dz(dy[0].shape());
+    for (int64_t i = 0; i < dz.size(); ++i) dz[i] = (*z)[i] > 0 ? dy[0][i] : slope * dy[0][i];
+    L.backward(ctx, dz, *c, &(*dx)[0]);
+  };
+  return lc;
+}
+
 // The fused activation gives what BN followed by a separate activation gives (float, in place as
 // the model's blocks run it, odd map sizes for the vector loops' tails).
 TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
@@ -59,29 +108,24 @@ TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
       ctx.training = training;
       Rng rng(40);
       BatchNorm fused(5), plain(5);
-      fused.gamma = tensor_cast<float>(random_tensor(fused.gamma.shape(), &rng, 0.5, 1.5));
-      fused.beta = tensor_cast<float>(random_tensor(fused.beta.shape(), &rng));
-      plain.gamma = fused.gamma, plain.beta = fused.beta;
-      const Tensor x = tensor_cast<float>(random_tensor({3, 5, 7, 9}, &rng, -2, 2));
-      const Tensor dy = tensor_cast<float>(random_tensor(x.shape(), &rng));
-      Tensor y_fused = x, dx_fused;
-      BatchNorm::Cache cf;
-      fused.forward(ctx, y_fused, &y_fused, &cf, slope);
-      fused.backward(ctx, dy, cf, &dx_fused, slope);
-      Tensor y_plain, dz, dx_plain;
-      BatchNorm::Cache cp;
-      plain.forward(ctx, x, &y_plain, &cp);
-      dz.resize(x.shape());
-      for (int64_t i = 0; i < x.size(); ++i) {
-        dz[i] = y_plain[i] > 0 ? dy[i] : slope * dy[i];
-        y_plain[i] = y_plain[i] > 0 ? y_plain[i] : slope * y_plain[i];
-      }
-      plain.backward(ctx, dz, cp, &dx_plain);
-      EXPECT_LT(testing::max_rel_diff(y_fused, y_plain), 1e-6) << training << " " << slope;
-      EXPECT_LT(testing::max_rel_diff(dx_fused, dx_plain), 1e-5) << training << " " << slope;
-      EXPECT_LT(testing::max_rel_diff(fused.dgamma, plain.dgamma), 1e-5) << training << " " << slope;
-      EXPECT_LT(testing::max_rel_diff(fused.dbeta, plain.dbeta), 1e-5) << training << " " << slope;
-      EXPECT_GT(testing::max_rel_diff(dx_fused, dy), 0.01);  // the gradient did pass through BN
+      BatchNorm::Cache cf, cp;
+      const Shape shape{3, 5, 7, 9};
+      auto fused_case = bn_case(fused, &cf, shape, slope, true);
+      auto plain_case = bn_then_activation_case(plain, &cp, shape, slope);
+      fused_case.init = [&](Rng* r) {
+        fused.gamma = tensor_cast<float>(random_tensor(fused.gamma.shape(), r, 0.5, 1.5));
+        fused.beta = tensor_cast<float>(random_tensor(fused.beta.shape(), r));
+        plain.gamma = fused.gamma, plain.beta = fused.beta;
+      };
+      const auto values = testing::draw_values(fused_case, ctx, &rng);
+      const auto run_fused = testing::run_path(ctx, fused_case, values);
+      const auto run_plain = testing::run_path(ctx, plain_case, values);
+      const std::string what =
+          "training " + std::to_string(training) + " slope " + std::to_string(slope);
+      testing::expect_close(run_fused, run_plain, fused_case, 1e-5, what);
+      EXPECT_LT(testing::max_rel_diff(run_fused.y[0], run_plain.y[0]), 1e-6) << what;
+      EXPECT_GT(testing::max_rel_diff(run_fused.dx[0], values.dy[0]), 0.01)
+          << "the gradient did pass through BN";
     }
   }
 }
