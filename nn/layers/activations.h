@@ -4,6 +4,9 @@
 //   Tanh       y = tanh(x)                dy/dx = 1 - y^2
 //   Sigmoid    y = 1 / (1 + e^-x)         dy/dx = y (1 - y)
 // y and dx may alias x and dy respectively (in-place use is allowed).
+// Activation names the one a block applies after its layer; activation_forward and
+// activation_backward run it through these layers (BatchNorm fuses the piecewise-linear ones into
+// its own passes, batch_norm.h).
 #pragma once
 
 #include <cmath>
@@ -104,5 +107,51 @@ using ReLU = ReLUT<float>;
 using LeakyReLU = LeakyReLUT<float>;
 using Tanh = TanhT<float>;
 using Sigmoid = SigmoidT<float>;
+
+// kLeakyReLU is LeakyReLU(kLeakyReLUSlope), pix2pix's and the release's slope.
+enum class Activation { kNone, kReLU, kLeakyReLU, kTanh };
+constexpr double kLeakyReLUSlope = 0.2;
+
+// y = act(y), in place.
+template <typename T>
+void activation_forward(ExecContext& ctx, Activation a, TensorT<T>* y) {
+  switch (a) {
+    case Activation::kNone:
+      return;
+    case Activation::kReLU: {
+      typename ReLUT<T>::Cache c;
+      return ReLUT<T>{}.forward(ctx, *y, y, &c);
+    }
+    case Activation::kLeakyReLU: {
+      typename LeakyReLUT<T>::Cache c;
+      return LeakyReLUT<T>(kLeakyReLUSlope).forward(ctx, *y, y, &c);
+    }
+    case Activation::kTanh: {
+      typename TanhT<T>::Cache c;
+      return TanhT<T>{}.forward(ctx, *y, y, &c);
+    }
+  }
+}
+
+// The gradient before the activation, given y = act(x) and dy: written into *g and returned, or,
+// for kNone, dy itself is returned (no copy). g may alias dy.
+template <typename T>
+const TensorT<T>& activation_backward(ExecContext& ctx, Activation a, const TensorT<T>& y,
+                                      const TensorT<T>& dy, TensorT<T>* g) {
+  switch (a) {
+    case Activation::kNone:
+      return dy;
+    case Activation::kReLU:
+      ReLUT<T>{}.backward(ctx, dy, typename ReLUT<T>::Cache{&y}, g);
+      return *g;
+    case Activation::kLeakyReLU:
+      LeakyReLUT<T>(kLeakyReLUSlope).backward(ctx, dy, typename LeakyReLUT<T>::Cache{&y}, g);
+      return *g;
+    case Activation::kTanh:
+      TanhT<T>{}.backward(ctx, dy, typename TanhT<T>::Cache{&y}, g);
+      return *g;
+  }
+  return dy;
+}
 
 }  // namespace transteleop

@@ -109,6 +109,14 @@ void grad_sums_row(int64_t n, const T* __restrict dy, const T* __restrict xhat, 
   *s_dzx += sb;
 }
 
+// The slope of the fused activation z > 0 ? z : slope z.
+template <typename T>
+T fused_slope(Activation act) {
+  TT_CHECK(BatchNormT<T>::fuses(act), "batch norm cannot fuse activation ", int(act));
+  if (act == Activation::kReLU) return T(0);
+  return act == Activation::kLeakyReLU ? T(kLeakyReLUSlope) : T(1);
+}
+
 // x viewed as (N, C, S): S = H*W for maps, 1 for features.
 int64_t spatial(const Shape& s) {
   int64_t n = 1;
@@ -125,7 +133,8 @@ int64_t spatial(const Shape& s) {
 // instead of three).
 template <typename T>
 void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c,
-                            T post_slope) {
+                            Activation act) {
+  const T post_slope = fused_slope<T>(act);
   const Shape& s = x.shape();
   TT_CHECK((s.rank == 2 || s.rank == 4) && s[1] == channels, "batch norm input ", s,
            " expected (N, ", channels, "[, H, W])");
@@ -218,14 +227,15 @@ void BatchNormT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y
 // reduction adds the ranks' parameter gradients).
 template <typename T>
 void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c,
-                             TensorT<T>* dx, T post_slope) {
+                             TensorT<T>* dx, Activation act) {
+  const T post_slope = fused_slope<T>(act);
   const Shape& s = c.xhat.shape();
   TT_CHECK(dy.shape() == s, "batch norm backward: dy ", dy.shape(), " expected ", s);
   const int N = s[0];
   const int64_t S = spatial(s);
   if (dx) dx->resize(s);
   stats_.resize(2 * size_t(channels) + 1);
-  const bool act = post_slope != T(1);
+  const bool fused = post_slope != T(1);
   int64_t M = int64_t(N) * S;
   auto sums = [&](int64_t ch) {
     const T g = gamma[ch], bt = beta[ch];
@@ -233,7 +243,7 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
     for (int n = 0; n < N; ++n) {
       const T* d = dy.data() + (int64_t(n) * channels + ch) * S;
       const T* xh = c.xhat.data() + (int64_t(n) * channels + ch) * S;
-      grad_sums_row(S, d, xh, g, bt, act ? post_slope : T(1), act, &sum_dy, &sum_dy_xhat);
+      grad_sums_row(S, d, xh, g, bt, post_slope, fused, &sum_dy, &sum_dy_xhat);
     }
     dgamma[ch] += T(sum_dy_xhat);
     dbeta[ch] += T(sum_dy);
@@ -248,7 +258,7 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
     const T b = c.training ? T(stats_[2 * ch + 1] / M) : T(0);
     for (int n = 0; n < N; ++n) {
       const int64_t off = (int64_t(n) * channels + ch) * S;
-      if (act)
+      if (fused)
         input_grad_row_act(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b, g, bt, post_slope);
       else
         input_grad_row(S, dy.data() + off, c.xhat.data() + off, dx->data() + off, k, a, b);

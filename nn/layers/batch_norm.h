@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "nn/exec_context.h"
+#include "nn/layers/activations.h"
 #include "nn/param.h"
 #include "nn/tensor.h"
 
@@ -30,15 +31,19 @@ struct BatchNormT {
     bool training = true;
   };
 
+  // The activations the output pass can apply itself (the piecewise-linear ones): y = act(z) =
+  // z > 0 ? z : slope z for the normalised z, slope 1 (kNone), 0 (kReLU) or kLeakyReLUSlope.
+  static constexpr bool fuses(Activation act) { return act != Activation::kTanh; }
+
   // Not const: a training-mode forward updates the running statistics.
-  // post_slope fuses a (leaky) ReLU into the output pass: y = z > 0 ? z : post_slope * z for the
-  // normalised z (1 = no activation, 0 = ReLU, 0.2 = LeakyReLU(0.2)). xhat is always pre-activation.
-  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c, T post_slope = T(1));
-  // post_slope: the forward's; dy is then the gradient of the activated output y, and the
-  // activation's derivative (1 where z > 0, post_slope elsewhere, with z = gamma xhat + beta
+  // act (fuses(act) must hold) is applied in the output pass; xhat is always pre-activation.
+  void forward(ExecContext& ctx, const TensorT<T>& x, TensorT<T>* y, Cache* c,
+               Activation act = Activation::kNone);
+  // act: the forward's; dy is then the gradient of the activated output y, and the
+  // activation's derivative (1 where z > 0, its slope elsewhere, with z = gamma xhat + beta
   // recomputed from xhat) is applied on the fly, so no separate activation backward pass runs.
   void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx,
-                T post_slope = T(1));
+                Activation act = Activation::kNone);
   std::vector<ParamRefT<T>> params();
   std::vector<ParamRefT<T>> buffers();  // running statistics (grad = nullptr)
 

@@ -1,210 +1,167 @@
 #include "nn/net/blocks.h"
 
+#include "nn/init.h"
 #include "nn/layers/tensor_ops.h"
 
 namespace transteleop {
 
-void activation_forward(ExecContext& ctx, Activation a, Tensor* y) {
-  switch (a) {
-    case Activation::kNone:
-      return;
-    case Activation::kReLU: {
-      ReLU::Cache c;
-      return ReLU{}.forward(ctx, *y, y, &c);
-    }
-    case Activation::kLeakyReLU: {
-      LeakyReLU::Cache c;
-      return LeakyReLU(0.2).forward(ctx, *y, y, &c);
-    }
-    case Activation::kTanh: {
-      Tanh::Cache c;
-      return Tanh{}.forward(ctx, *y, y, &c);
-    }
+// ---- LayerBlock ----
+template <typename T, typename Layer>
+LayerBlock<T, Layer>::LayerBlock(const char* layer_name, Layer layer_in, int features,
+                                 bool batch_norm, Activation a)
+    : layer(std::move(layer_in)),
+      has_bn(batch_norm),
+      bn(features),
+      act(a),
+      layer_name_(layer_name) {}
+
+template <typename T, typename Layer>
+const TensorT<T>& LayerBlock<T, Layer>::forward(ExecContext& ctx, const TensorT<T>& x) {
+  layer.forward(ctx, x, &out_, &layer_cache_);
+  const bool fused = has_bn && BatchNormT<T>::fuses(act);
+  if (has_bn) bn.forward(ctx, out_, &out_, &bn_cache_, fused ? act : Activation::kNone);
+  if (!fused) activation_forward(ctx, act, &out_);
+  return out_;
+}
+
+// BN's backward works in place and a separate activation backward writes grad_, so dy is never
+// copied.
+template <typename T, typename Layer>
+void LayerBlock<T, Layer>::backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx) {
+  const bool fused = has_bn && BatchNormT<T>::fuses(act);
+  const TensorT<T>* g = fused ? &dy : &activation_backward(ctx, act, out_, dy, &grad_);
+  if (has_bn) {
+    bn.backward(ctx, *g, bn_cache_, &grad_, fused ? act : Activation::kNone);
+    g = &grad_;
   }
+  layer.backward(ctx, *g, layer_cache_, dx);
 }
 
-namespace {
-// BN and a following (leaky) ReLU run as one pass forward and one backward (BatchNorm's
-// post_slope); other activations run after BN.
-bool bn_fuses(Activation act) {
-  return act == Activation::kNone || act == Activation::kReLU || act == Activation::kLeakyReLU;
-}
-float bn_slope(Activation act) {
-  return act == Activation::kReLU ? 0.f : act == Activation::kLeakyReLU ? 0.2f : 1.f;
-}
-// BN (in place: BN keeps xhat itself) and act; true if act was fused.
-bool bn_forward_fused(ExecContext& ctx, BatchNorm& bn, Activation act, Tensor* y, BatchNorm::Cache* c) {
-  bn.forward(ctx, *y, y, c, bn_fuses(act) ? bn_slope(act) : 1.f);
-  return bn_fuses(act);
-}
-// The gradient at BN's input from dy at the block's output (act after BN); in grad (may be dy's
-// storage only if dy is grad). No copy of dy: a separate activation backward writes grad, and BN
-// works in place.
-const Tensor& bn_backward_fused(ExecContext& ctx, BatchNorm& bn, Activation act, const BatchNorm::Cache& c,
-                                const Tensor& y, const Tensor& dy, Tensor* grad) {
-  if (bn_fuses(act)) {
-    bn.backward(ctx, dy, c, grad, bn_slope(act));
-  } else {
-    const Tensor& g = activation_backward(ctx, act, y, dy, grad);
-    bn.backward(ctx, g, c, grad);
-  }
-  return *grad;
-}
-}  // namespace
-
-const Tensor& activation_backward(ExecContext& ctx, Activation a, const Tensor& y, const Tensor& dy,
-                                  Tensor* g) {
-  switch (a) {
-    case Activation::kNone:
-      return dy;
-    case Activation::kReLU:
-      ReLU{}.backward(ctx, dy, ReLU::Cache{&y}, g);
-      return *g;
-    case Activation::kLeakyReLU:
-      LeakyReLU(0.2).backward(ctx, dy, LeakyReLU::Cache{&y}, g);
-      return *g;
-    case Activation::kTanh:
-      Tanh{}.backward(ctx, dy, Tanh::Cache{&y}, g);
-      return *g;
-  }
-  return dy;
+template <typename T, typename Layer>
+std::vector<ParamRefT<T>> LayerBlock<T, Layer>::params() {
+  std::vector<ParamRefT<T>> p;
+  append_params(layer_name_ + ".", layer.params(), &p);
+  if (has_bn) append_params("bn.", bn.params(), &p);
+  return p;
 }
 
-std::vector<ParamRef> with_prefix(const std::string& prefix, std::vector<ParamRef> params) {
-  for (auto& p : params) p.name = prefix + p.name;
-  return params;
+template <typename T, typename Layer>
+std::vector<ParamRefT<T>> LayerBlock<T, Layer>::buffers() {
+  std::vector<ParamRefT<T>> p;
+  if (has_bn) append_params("bn.", bn.buffers(), &p);
+  return p;
 }
 
-namespace {
-void append(std::vector<ParamRef>* to, const std::string& prefix, std::vector<ParamRef> from) {
-  for (auto& p : with_prefix(prefix, std::move(from))) to->push_back(p);
-}
-}  // namespace
+// ---- LinearBlock, DeconvBlock ----
+template <typename T>
+LinearBlockT<T>::LinearBlockT(const LinearBlockOptions& o)
+    : LayerBlock<T, LinearT<T>>("fc", LinearT<T>(o.in, o.out, true), o.out, o.batch_norm, o.act) {}
+
+template <typename T>
+DeconvBlockT<T>::DeconvBlockT(const DeconvBlockOptions& o)
+    : LayerBlock<T, ConvTranspose2dT<T>>(
+          "deconv",
+          ConvTranspose2dT<T>(o.in, o.out, o.kernel, o.stride, o.pad, o.output_pad, o.bias), o.out,
+          o.batch_norm, o.act) {}
 
 // ---- ConvBlock ----
-ConvBlock::ConvBlock(int reflect_pad, int cin, int cout, int kernel, int stride, int p,
-                     bool conv_bias, bool batch_norm, Activation a)
-    : pad(reflect_pad), conv(cin, cout, kernel, stride, p, conv_bias), has_bn(batch_norm),
-      bn(cout), act(a) {}
+template <typename T>
+ConvBlockT<T>::ConvBlockT(const ConvBlockOptions& o)
+    : LayerBlock<T, Conv2dT<T>>("conv", Conv2dT<T>(o.in, o.out, o.kernel, o.stride, o.pad, o.bias),
+                                o.out, o.batch_norm, o.act),
+      pad(o.reflect_pad) {}
 
-const Tensor& ConvBlock::forward(ExecContext& ctx, const Tensor& x) {
-  const Tensor* in = &x;
-  if (pad.pad > 0) {
-    pad.forward(ctx, x, &padded_, &pad_cache_);
-    in = &padded_;
-  }
-  conv.forward(ctx, *in, &out_, &conv_cache_);
-  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
-  return out_;
+template <typename T>
+const TensorT<T>& ConvBlockT<T>::forward(ExecContext& ctx, const TensorT<T>& x) {
+  if (pad.pad == 0) return LayerBlock<T, Conv2dT<T>>::forward(ctx, x);
+  pad.forward(ctx, x, &padded_, &pad_cache_);
+  return LayerBlock<T, Conv2dT<T>>::forward(ctx, padded_);
 }
 
-void ConvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
-                           : &activation_backward(ctx, act, out_, dy, &grad_);
-  if (pad.pad > 0) {
-    conv.backward(ctx, *g, conv_cache_, dx ? &dpadded_ : nullptr);
-    if (dx) pad.backward(ctx, dpadded_, pad_cache_, dx);
-  } else {
-    conv.backward(ctx, *g, conv_cache_, dx);
-  }
-}
-
-std::vector<ParamRef> ConvBlock::params() {
-  std::vector<ParamRef> p;
-  append(&p, "conv.", conv.params());
-  if (has_bn) append(&p, "bn.", bn.params());
-  return p;
-}
-std::vector<ParamRef> ConvBlock::buffers() {
-  return has_bn ? with_prefix("bn.", bn.buffers()) : std::vector<ParamRef>{};
-}
-
-// ---- DeconvBlock ----
-DeconvBlock::DeconvBlock(int cin, int cout, int kernel, int stride, int p, int op, bool bias,
-                         bool batch_norm, Activation a)
-    : deconv(cin, cout, kernel, stride, p, op, bias), has_bn(batch_norm), bn(cout), act(a) {}
-
-const Tensor& DeconvBlock::forward(ExecContext& ctx, const Tensor& x) {
-  deconv.forward(ctx, x, &out_, &deconv_cache_);
-  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
-  return out_;
-}
-
-void DeconvBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
-                           : &activation_backward(ctx, act, out_, dy, &grad_);
-  deconv.backward(ctx, *g, deconv_cache_, dx);
-}
-
-std::vector<ParamRef> DeconvBlock::params() {
-  std::vector<ParamRef> p;
-  append(&p, "deconv.", deconv.params());
-  if (has_bn) append(&p, "bn.", bn.params());
-  return p;
-}
-std::vector<ParamRef> DeconvBlock::buffers() {
-  return has_bn ? with_prefix("bn.", bn.buffers()) : std::vector<ParamRef>{};
-}
-
-// ---- LinearBlock ----
-LinearBlock::LinearBlock(int in, int out, bool batch_norm, Activation a)
-    : fc(in, out, true), has_bn(batch_norm), bn(out), act(a) {}
-
-const Tensor& LinearBlock::forward(ExecContext& ctx, const Tensor& x) {
-  fc.forward(ctx, x, &out_, &fc_cache_);
-  if (!has_bn || !bn_forward_fused(ctx, bn, act, &out_, &bn_cache_)) activation_forward(ctx, act, &out_);
-  return out_;
-}
-
-void LinearBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
-  const Tensor* g = has_bn ? &bn_backward_fused(ctx, bn, act, bn_cache_, out_, dy, &grad_)
-                           : &activation_backward(ctx, act, out_, dy, &grad_);
-  fc.backward(ctx, *g, fc_cache_, dx);
-}
-
-std::vector<ParamRef> LinearBlock::params() {
-  std::vector<ParamRef> p;
-  append(&p, "fc.", fc.params());
-  if (has_bn) append(&p, "bn.", bn.params());
-  return p;
-}
-std::vector<ParamRef> LinearBlock::buffers() {
-  return has_bn ? with_prefix("bn.", bn.buffers()) : std::vector<ParamRef>{};
+template <typename T>
+void ConvBlockT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx) {
+  if (pad.pad == 0) return LayerBlock<T, Conv2dT<T>>::backward(ctx, dy, dx);
+  LayerBlock<T, Conv2dT<T>>::backward(ctx, dy, dx ? &dpadded_ : nullptr);
+  if (dx) pad.backward(ctx, dpadded_, pad_cache_, dx);
 }
 
 // ---- ResidualBlock ----
-ResidualBlock::ResidualBlock(int c, double dropout_p)
-    : branch1(1, c, c, 3, 1, 0, false, true, Activation::kReLU),
-      dropout(dropout_p),
-      branch2(1, c, c, 3, 1, 0, false, true, Activation::kNone) {}
+template <typename T>
+ResidualBlockT<T>::ResidualBlockT(const ResidualBlockOptions& o)
+    : branch1({.in = o.channels,
+               .out = o.channels,
+               .kernel = 3,
+               .reflect_pad = 1,
+               .bias = false,
+               .batch_norm = true,
+               .act = Activation::kReLU}),
+      dropout(o.dropout),
+      branch2({.in = o.channels,
+               .out = o.channels,
+               .kernel = 3,
+               .reflect_pad = 1,
+               .bias = false,
+               .batch_norm = true,
+               .act = Activation::kNone}) {}
 
-const Tensor& ResidualBlock::forward(ExecContext& ctx, const Tensor& x, Rng* rng) {
-  const Tensor& h = branch1.forward(ctx, x);
+template <typename T>
+const TensorT<T>& ResidualBlockT<T>::forward(ExecContext& ctx, const TensorT<T>& x, Rng* rng) {
+  const TensorT<T>& h = branch1.forward(ctx, x);
   dropout.forward(ctx, h, &dropped_, &dropout_cache_, rng);
-  const Tensor& b = branch2.forward(ctx, dropped_);
+  const TensorT<T>& b = branch2.forward(ctx, dropped_);
   add_forward(ctx, x, b, &out_);
   return out_;
 }
 
 // d(x + f(x)) = dy + f'(x)^T dy.
-void ResidualBlock::backward(ExecContext& ctx, const Tensor& dy, Tensor* dx) {
+template <typename T>
+void ResidualBlockT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx) {
   branch2.backward(ctx, dy, &grad_);
   dropout.backward(ctx, grad_, dropout_cache_, &grad_);
   branch1.backward(ctx, grad_, dx);
   accumulate(ctx, dy, dx);
 }
 
-std::vector<ParamRef> ResidualBlock::params() {
-  std::vector<ParamRef> p;
-  append(&p, "branch1.", branch1.params());
-  append(&p, "branch2.", branch2.params());
+template <typename T>
+std::vector<ParamRefT<T>> ResidualBlockT<T>::params() {
+  std::vector<ParamRefT<T>> p;
+  append_params("branch1.", branch1.params(), &p);
+  append_params("branch2.", branch2.params(), &p);
   return p;
 }
-std::vector<ParamRef> ResidualBlock::buffers() {
-  std::vector<ParamRef> p;
-  append(&p, "branch1.", branch1.buffers());
-  append(&p, "branch2.", branch2.buffers());
+
+template <typename T>
+std::vector<ParamRefT<T>> ResidualBlockT<T>::buffers() {
+  std::vector<ParamRefT<T>> p;
+  append_params("branch1.", branch1.buffers(), &p);
+  append_params("branch2.", branch2.buffers(), &p);
   return p;
 }
+
+// ---- init ----
+template <typename T>
+void init_release_params(const std::vector<ParamRefT<T>>& params, Rng* rng) {
+  for (auto& p : params) {
+    if (p.name.ends_with("bias"))
+      p.value->zero();
+    else if (p.name.find("bn.") != std::string::npos)
+      init_bn_gamma(p.value, rng);
+    else
+      init_weight(p.value, rng);
+  }
+}
+
+#define TT_INSTANTIATE_BLOCKS(T)                      \
+  template struct LayerBlock<T, LinearT<T>>;          \
+  template struct LayerBlock<T, Conv2dT<T>>;          \
+  template struct LayerBlock<T, ConvTranspose2dT<T>>; \
+  template struct LinearBlockT<T>;                    \
+  template struct DeconvBlockT<T>;                    \
+  template struct ConvBlockT<T>;                      \
+  template struct ResidualBlockT<T>;                  \
+  template void init_release_params(const std::vector<ParamRefT<T>>&, Rng*);
+TT_INSTANTIATE_BLOCKS(float)
+TT_INSTANTIATE_BLOCKS(double)
+#undef TT_INSTANTIATE_BLOCKS
 
 }  // namespace transteleop

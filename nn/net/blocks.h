@@ -1,9 +1,15 @@
-// The network's building blocks, each a fixed chain of layers with its own activations kept for
-// the backward (a block object is one network instance's working data as well as its weights):
-//   ConvBlock      [ReflectionPad p] -> Conv2d -> [BatchNorm2d] -> activation
-//   DeconvBlock    ConvTranspose2d -> [BatchNorm2d] -> activation
-//   LinearBlock    Linear -> [BatchNorm1d] -> activation
+// The networks' building blocks, each a fixed chain of layers keeping its own activations for the
+// backward (a block object is one network instance's working data as well as its weights):
+//   LinearBlock    Linear -> [BatchNorm1d] -> act           x (N, in) -> y (N, out)
+//   ConvBlock      [ReflectionPad p] -> Conv2d -> [BatchNorm2d] -> act
+//                                                           x (N, in, H, W) -> y (N, out, OH, OW)
+//   DeconvBlock    ConvTranspose2d -> [BatchNorm2d] -> act
 //   ResidualBlock  x + (Pad1 Conv3 BN ReLU Dropout Pad1 Conv3 BN)(x), no activation after the add
+// Templated on the scalar so whole networks can be gradient-checked in double. BN runs in place on
+// the layer's output, with a piecewise-linear activation fused into its passes (BatchNorm::fuses);
+// any other activation runs after it. Blocks are built from named options:
+//   ConvBlock({.in = 1, .out = 32, .kernel = 7, .reflect_pad = 3, .bias = false,
+//              .batch_norm = true, .act = Activation::kLeakyReLU})
 // Parameter names follow the PyTorch reference modules (conv.weight, bn.running_mean, ...).
 #pragma once
 
@@ -23,90 +29,112 @@
 
 namespace transteleop {
 
-enum class Activation { kNone, kReLU, kLeakyReLU, kTanh };
+struct LinearBlockOptions {
+  int in = 0, out = 0;  // features
+  bool batch_norm = false;
+  Activation act = Activation::kNone;
+};
 
-// Applies the activation in place on y.
-void activation_forward(ExecContext& ctx, Activation a, Tensor* y);
-// The gradient before the activation, given y = act(x) and dy: written into *g and returned, or,
-// for kNone, dy itself is returned (no copy). g may alias dy.
-const Tensor& activation_backward(ExecContext& ctx, Activation a, const Tensor& y, const Tensor& dy,
-                                  Tensor* g);
+struct ConvBlockOptions {
+  int in = 0, out = 0;  // channels
+  int kernel = 3;
+  int stride = 1;
+  int pad = 0;          // the conv's zero padding
+  int reflect_pad = 0;  // reflection padding before the conv
+  bool bias = true;
+  bool batch_norm = false;
+  Activation act = Activation::kNone;
+};
 
-struct ConvBlock {
-  ConvBlock(int reflect_pad, int cin, int cout, int kernel, int stride, int pad, bool conv_bias,
-            bool batch_norm, Activation act);
-  const Tensor& forward(ExecContext& ctx, const Tensor& x);
-  void backward(ExecContext& ctx, const Tensor& dy, Tensor* dx);  // dx may be null
-  std::vector<ParamRef> params();
-  std::vector<ParamRef> buffers();
+struct DeconvBlockOptions {
+  int in = 0, out = 0;  // channels
+  int kernel = 3;
+  int stride = 1;
+  int pad = 0;
+  int output_pad = 0;
+  bool bias = true;
+  bool batch_norm = false;
+  Activation act = Activation::kNone;
+};
 
-  ReflectionPad2d pad;
-  Conv2d conv;
+struct ResidualBlockOptions {
+  int channels = 0;
+  double dropout = 0;  // the probability of zeroing a value between the two convs
+};
+
+// Layer -> [BatchNorm] -> act, the chain of every block; Layer is LinearT, Conv2dT or
+// ConvTranspose2dT of T, its parameters named layer_name.weight, layer_name.bias.
+template <typename T, typename Layer>
+struct LayerBlock {
+  LayerBlock(const char* layer_name, Layer layer, int features, bool batch_norm, Activation act);
+  const TensorT<T>& forward(ExecContext& ctx, const TensorT<T>& x);
+  // Writes dx (skipped when null), adds into the parameter gradients.
+  void backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx);
+  std::vector<ParamRefT<T>> params();   // <layer_name>.weight, [.bias], [bn.weight, bn.bias]
+  std::vector<ParamRefT<T>> buffers();  // [bn.running_mean, bn.running_var]
+  const TensorT<T>& output() const { return out_; }  // the last forward's y
+
+  Layer layer;
   bool has_bn;
-  BatchNorm bn;
+  BatchNormT<T> bn;
   Activation act;
 
  private:
-  Tensor padded_, out_, grad_, dpadded_;  // (N, C, H, W) working tensors
-  ReflectionPad2d::Cache pad_cache_;
-  Conv2d::Cache conv_cache_;
-  BatchNorm::Cache bn_cache_;
+  std::string layer_name_;
+  TensorT<T> out_, grad_;  // y, and the gradient at the layer's output (same shape)
+  typename Layer::Cache layer_cache_;
+  typename BatchNormT<T>::Cache bn_cache_;
 };
 
-struct DeconvBlock {
-  DeconvBlock(int cin, int cout, int kernel, int stride, int pad, int output_pad, bool bias,
-              bool batch_norm, Activation act);
-  const Tensor& forward(ExecContext& ctx, const Tensor& x);
-  void backward(ExecContext& ctx, const Tensor& dy, Tensor* dx);
-  std::vector<ParamRef> params();
-  std::vector<ParamRef> buffers();
+template <typename T>
+struct LinearBlockT : LayerBlock<T, LinearT<T>> {
+  explicit LinearBlockT(const LinearBlockOptions& o);
+};
 
-  ConvTranspose2d deconv;
-  bool has_bn;
-  BatchNorm bn;
-  Activation act;
+template <typename T>
+struct DeconvBlockT : LayerBlock<T, ConvTranspose2dT<T>> {
+  explicit DeconvBlockT(const DeconvBlockOptions& o);
+};
+
+template <typename T>
+struct ConvBlockT : LayerBlock<T, Conv2dT<T>> {
+  explicit ConvBlockT(const ConvBlockOptions& o);
+  // The chain with the reflection padding in front.
+  const TensorT<T>& forward(ExecContext& ctx, const TensorT<T>& x);
+  void backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx);  // dx may be null
+
+  ReflectionPad2dT<T> pad;
 
  private:
-  Tensor out_, grad_;
-  ConvTranspose2d::Cache deconv_cache_;
-  BatchNorm::Cache bn_cache_;
+  TensorT<T> padded_, dpadded_;  // (N, in, H + 2p, W + 2p)
+  typename ReflectionPad2dT<T>::Cache pad_cache_;
 };
 
-struct LinearBlock {
-  LinearBlock(int in, int out, bool batch_norm, Activation act);
-  const Tensor& forward(ExecContext& ctx, const Tensor& x);
-  void backward(ExecContext& ctx, const Tensor& dy, Tensor* dx);
-  std::vector<ParamRef> params();
-  std::vector<ParamRef> buffers();
+template <typename T>
+struct ResidualBlockT {
+  explicit ResidualBlockT(const ResidualBlockOptions& o);
+  const TensorT<T>& forward(ExecContext& ctx, const TensorT<T>& x, Rng* rng);
+  void backward(ExecContext& ctx, const TensorT<T>& dy, TensorT<T>* dx);
+  std::vector<ParamRefT<T>> params();  // branch1.conv.weight, ..., branch2.bn.bias
+  std::vector<ParamRefT<T>> buffers();
 
-  Linear fc;
-  bool has_bn;
-  BatchNorm bn;
-  Activation act;
+  ConvBlockT<T> branch1;  // pad 1, conv 3, BN, ReLU
+  DropoutT<T> dropout;
+  ConvBlockT<T> branch2;  // pad 1, conv 3, BN (no activation)
 
  private:
-  Tensor out_, grad_;
-  Linear::Cache fc_cache_;
-  BatchNorm::Cache bn_cache_;
+  TensorT<T> dropped_, out_, grad_;  // (N, C, H, W)
+  typename DropoutT<T>::Cache dropout_cache_;
 };
 
-struct ResidualBlock {
-  ResidualBlock(int channels, double dropout_p);
-  const Tensor& forward(ExecContext& ctx, const Tensor& x, Rng* rng);
-  void backward(ExecContext& ctx, const Tensor& dy, Tensor* dx);
-  std::vector<ParamRef> params();
-  std::vector<ParamRef> buffers();
+using LinearBlock = LinearBlockT<float>;
+using ConvBlock = ConvBlockT<float>;
+using DeconvBlock = DeconvBlockT<float>;
+using ResidualBlock = ResidualBlockT<float>;
 
-  ConvBlock branch1;  // pad 1, conv 3, BN, ReLU
-  Dropout dropout;
-  ConvBlock branch2;  // pad 1, conv 3, BN (no activation)
-
- private:
-  Tensor dropped_, out_, grad_;
-  Dropout::Cache dropout_cache_;
-};
-
-// Name-prefixed concatenation of parameter lists.
-std::vector<ParamRef> with_prefix(const std::string& prefix, std::vector<ParamRef> params);
+// docs/paper_facts.md §1 init by parameter name: BN weights N(1, 0.02), biases 0, other weights
+// N(0, 0.02), drawn in the order of params.
+template <typename T>
+void init_release_params(const std::vector<ParamRefT<T>>& params, Rng* rng);
 
 }  // namespace transteleop

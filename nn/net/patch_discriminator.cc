@@ -8,17 +8,22 @@ namespace transteleop {
 template <typename T>
 PatchDiscriminatorT<T>::PatchDiscriminatorT(const PatchDiscriminatorConfig& c, int in_channels) {
   TT_CHECK(c.channels > 0 && c.layers > 0 && in_channels > 0, "bad discriminator config");
-  const double lrelu = 0.2;
-  layers_.push_back(std::make_unique<ConvUnitT<T>>(in_channels, c.channels, 4, 2, 1, true, false, lrelu));
+  const Activation lrelu = Activation::kLeakyReLU;
+  auto add = [&](const ConvBlockOptions& o) {
+    layers_.push_back(std::make_unique<ConvBlockT<T>>(o));
+  };
+  add({.in = in_channels, .out = c.channels, .kernel = 4, .stride = 2, .pad = 1, .act = lrelu});
   int ch = c.channels;
   for (int k = 1; k < c.layers; ++k) {
     const int next = std::min(1 << k, 8) * c.channels;
-    layers_.push_back(std::make_unique<ConvUnitT<T>>(ch, next, 4, 2, 1, false, true, lrelu));
+    add({.in = ch, .out = next, .kernel = 4, .stride = 2, .pad = 1, .bias = false,
+         .batch_norm = true, .act = lrelu});
     ch = next;
   }
   const int next = std::min(1 << c.layers, 8) * c.channels;
-  layers_.push_back(std::make_unique<ConvUnitT<T>>(ch, next, 4, 1, 1, false, true, lrelu));
-  layers_.push_back(std::make_unique<ConvUnitT<T>>(next, 1, 4, 1, 1, true, false, 1.0));
+  add({.in = ch, .out = next, .kernel = 4, .stride = 1, .pad = 1, .bias = false,
+       .batch_norm = true, .act = lrelu});
+  add({.in = next, .out = 1, .kernel = 4, .stride = 1, .pad = 1});
 }
 
 template <typename T>

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "nn/exec_context.h"
-#include "nn/net/baseline_units.h"
+#include "nn/net/blocks.h"
 #include "nn/param.h"
 
 namespace transteleop {
@@ -37,7 +37,7 @@ class PatchDiscriminatorT {
   std::vector<ParamRefT<T>> buffers();
 
  private:
-  std::vector<std::unique_ptr<ConvUnitT<T>>> layers_;
+  std::vector<std::unique_ptr<ConvBlockT<T>>> layers_;
   TensorT<T> g_a_, g_b_;
 };
 

@@ -8,14 +8,22 @@ namespace {
 // Output size of the stem and of each stage for an input of size s.
 int pooled_size(int s) { return ((s + 2 * 3 - 7) / 2 + 1 - 3) / 2 + 1; }
 int stage_out(int s) { return (s - 1) / 2 + 1; }
+
+// CBR: the conv of o (without its bias), BN, ReLU.
+ConvBlockOptions cbr(ConvBlockOptions o) {
+  o.bias = false;
+  o.batch_norm = true;
+  o.act = Activation::kReLU;
+  return o;
+}
 }  // namespace
 
 template <typename T>
 TeachNetBranchT<T>::Stage::Stage(int cin, int c)
-    : x1(cin, c, 3, 1, 1, false, true, 0.0),
-      x2a(c, c, 3, 1, 1, false, true, 0.0),
-      x2b(c, c, 3, 1, 1, false, true, 0.0),
-      down(c, c, 1, 2, 0, false, true, 0.0) {}
+    : x1(cbr({.in = cin, .out = c, .kernel = 3, .pad = 1})),
+      x2a(cbr({.in = c, .out = c, .kernel = 3, .pad = 1})),
+      x2b(cbr({.in = c, .out = c, .kernel = 3, .pad = 1})),
+      down(cbr({.in = c, .out = c, .kernel = 1, .stride = 2})) {}
 
 template <typename T>
 TeachNetBranchT<T>::TeachNetBranchT(const TeachNetConfig& c)
@@ -24,7 +32,8 @@ TeachNetBranchT<T>::TeachNetBranchT(const TeachNetConfig& c)
   TT_CHECK(!c.stage_channels.empty() && !c.fc_widths.empty(), "TeachNet needs stages and FC layers");
   int s = pooled_size(c.image_size);
   TT_CHECK(s > 0, "TeachNet input ", c.image_size, " too small");
-  stem_ = std::make_unique<ConvUnitT<T>>(1, c.stem_channels, 7, 2, 3, false, true, 0.0);
+  stem_ = std::make_unique<ConvBlockT<T>>(
+      cbr({.in = 1, .out = c.stem_channels, .kernel = 7, .stride = 2, .pad = 3}));
   int ch = c.stem_channels;
   for (int w : c.stage_channels) {
     stages_.push_back(std::make_unique<Stage>(ch, w));
@@ -34,7 +43,8 @@ TeachNetBranchT<T>::TeachNetBranchT(const TeachNetConfig& c)
   flat_ = ch * s * s;
   int in = flat_;
   for (int w : c.fc_widths) {
-    fc_.push_back(std::make_unique<LinearUnitT<T>>(in, w, true, 0.0));
+    fc_.push_back(std::make_unique<LinearBlockT<T>>(
+        LinearBlockOptions{.in = in, .out = w, .batch_norm = true, .act = Activation::kReLU}));
     in = w;
   }
 }

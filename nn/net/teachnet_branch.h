@@ -14,7 +14,7 @@
 
 #include "nn/exec_context.h"
 #include "nn/layers/max_pool2d.h"
-#include "nn/net/baseline_units.h"
+#include "nn/net/blocks.h"
 #include "nn/param.h"
 
 namespace transteleop {
@@ -50,16 +50,16 @@ class TeachNetBranchT {
  private:
   struct Stage {
     Stage(int cin, int c);
-    ConvUnitT<T> x1, x2a, x2b, down;
+    ConvBlockT<T> x1, x2a, x2b, down;
     TensorT<T> sum, g_sum, g_x1, g_in;  // (N, C, H, W) x1 + x2 and gradients
   };
   TeachNetConfig config_;
   int flat_ = 0;
-  std::unique_ptr<ConvUnitT<T>> stem_;
+  std::unique_ptr<ConvBlockT<T>> stem_;
   MaxPool2dT<T> pool_{3, 2};
   typename MaxPool2dT<T>::Cache pool_cache_;
   std::vector<std::unique_ptr<Stage>> stages_;
-  std::vector<std::unique_ptr<LinearUnitT<T>>> fc_;
+  std::vector<std::unique_ptr<LinearBlockT<T>>> fc_;
   LinearT<T> head_;
   typename LinearT<T>::Cache head_cache_;
   TensorT<T> pooled_, flat_in_, joints_, g_a_, g_b_, g_emb_;

@@ -1,6 +1,5 @@
 #include "nn/net/transteleop_net.h"
 
-#include "nn/init.h"
 #include "nn/layers/tensor_ops.h"
 
 namespace transteleop {
@@ -24,40 +23,37 @@ TransteleopNet::TransteleopNet(const TransteleopConfig& in) : config_(resolve_wi
   const TransteleopConfig& c = config_;
   const int B = c.base_channels, top = 16 * B, m = c.image_size / 16, flat = top * m * m;
   if (c.use_stn) stn_ = std::make_unique<Stn>(c.image_size);
-  enc_conv_.push_back(std::make_unique<ConvBlock>(3, 1, B, 7, 1, 0, false, true, Activation::kLeakyReLU));
+  const Activation lrelu = Activation::kLeakyReLU, relu = Activation::kReLU;
+  auto conv = [](const ConvBlockOptions& o) { return std::make_unique<ConvBlock>(o); };
+  auto linear = [](const LinearBlockOptions& o) { return std::make_unique<LinearBlock>(o); };
+  enc_conv_.push_back(conv({.in = 1, .out = B, .kernel = 7, .reflect_pad = 3, .bias = false,
+                            .batch_norm = true, .act = lrelu}));
   for (int ch = B; ch < top; ch *= 2)
-    enc_conv_.push_back(
-        std::make_unique<ConvBlock>(0, ch, ch * 2, 3, 2, 1, false, true, Activation::kLeakyReLU));
+    enc_conv_.push_back(conv({.in = ch, .out = ch * 2, .kernel = 3, .stride = 2, .pad = 1,
+                              .bias = false, .batch_norm = true, .act = lrelu}));
   for (int i = 0; i < c.residual_blocks; ++i)
-    enc_res_.push_back(std::make_unique<ResidualBlock>(top, c.dropout));
-  emb_pose_ = std::make_unique<LinearBlock>(flat, c.pose_width, true, Activation::kLeakyReLU);
-  emb_r_ = std::make_unique<LinearBlock>(c.pose_width, c.zr_width, true, Activation::kReLU);
+    enc_res_.push_back(std::make_unique<ResidualBlock>(
+        ResidualBlockOptions{.channels = top, .dropout = c.dropout}));
+  emb_pose_ = linear({.in = flat, .out = c.pose_width, .batch_norm = true, .act = lrelu});
+  emb_r_ = linear({.in = c.pose_width, .out = c.zr_width, .batch_norm = true, .act = relu});
   int width = c.zr_width;
   for (int h : c.joint_hidden) {
-    joint_.push_back(std::make_unique<LinearBlock>(width, h, true, Activation::kReLU));
+    joint_.push_back(linear({.in = width, .out = h, .batch_norm = true, .act = relu}));
     width = h;
   }
-  joint_.push_back(std::make_unique<LinearBlock>(width, c.joints, false, Activation::kNone));
+  joint_.push_back(linear({.in = width, .out = c.joints}));
   if (!c.decoder) return;
-  if (c.zr_width != flat) dec_fc_ = std::make_unique<LinearBlock>(c.zr_width, flat, true, Activation::kReLU);
+  if (c.zr_width != flat)
+    dec_fc_ = linear({.in = c.zr_width, .out = flat, .batch_norm = true, .act = relu});
   for (int ch = top; ch > B; ch /= 2)
-    dec_up_.push_back(
-        std::make_unique<DeconvBlock>(ch, ch / 2, 3, 2, 1, 1, false, true, Activation::kReLU));
-  dec_out_ = std::make_unique<ConvBlock>(3, B, 1, 7, 1, 0, true, false, Activation::kTanh);
+    dec_up_.push_back(std::make_unique<DeconvBlock>(
+        DeconvBlockOptions{.in = ch, .out = ch / 2, .kernel = 3, .stride = 2, .pad = 1,
+                           .output_pad = 1, .bias = false, .batch_norm = true, .act = relu}));
+  dec_out_ = conv({.in = B, .out = 1, .kernel = 7, .reflect_pad = 3, .act = Activation::kTanh});
 }
 
 void TransteleopNet::init(Rng* rng) {
-  for (auto& p : params()) {
-    const std::string& n = p.name;
-    const bool is_bias = n.size() >= 4 && n.compare(n.size() - 4, 4, "bias") == 0;
-    const bool is_bn = n.find("bn.") != std::string::npos;
-    if (is_bn && !is_bias)
-      init_bn_gamma(p.value, rng);
-    else if (is_bias)
-      p.value->zero();
-    else
-      init_weight(p.value, rng);
-  }
+  init_release_params(params(), rng);
   if (stn_ && config_.stn_identity_init) stn_->init_identity();
 }
 
@@ -127,7 +123,7 @@ void TransteleopNet::backward(ExecContext& ctx, const Tensor& d_image, const Ten
 std::vector<ParamRef> TransteleopNet::params() {
   std::vector<ParamRef> p;
   auto add = [&](const std::string& prefix, std::vector<ParamRef> q) {
-    for (auto& r : with_prefix(prefix, std::move(q))) p.push_back(r);
+    append_params(prefix, std::move(q), &p);
   };
   if (stn_) add("stn.", stn_->params());
   for (size_t i = 0; i < enc_conv_.size(); ++i) add("enc.conv" + std::to_string(i) + ".", enc_conv_[i]->params());
@@ -144,7 +140,7 @@ std::vector<ParamRef> TransteleopNet::params() {
 std::vector<ParamRef> TransteleopNet::buffers() {
   std::vector<ParamRef> p;
   auto add = [&](const std::string& prefix, std::vector<ParamRef> q) {
-    for (auto& r : with_prefix(prefix, std::move(q))) p.push_back(r);
+    append_params(prefix, std::move(q), &p);
   };
   for (size_t i = 0; i < enc_conv_.size(); ++i) add("enc.conv" + std::to_string(i) + ".", enc_conv_[i]->buffers());
   for (size_t i = 0; i < enc_res_.size(); ++i) add("enc.res" + std::to_string(i) + ".", enc_res_[i]->buffers());

@@ -10,7 +10,7 @@ using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
 
-void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slope = 1) {
+void check_bn(const Shape& shape, bool training, uint64_t seed, Activation act = Activation::kNone) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   ctx.training = training;
@@ -26,13 +26,13 @@ void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slop
   auto loss = [&] {
     TensorD y;
     BatchNormT<double>::Cache c;
-    L.forward(ctx, x, &y, &c, post_slope);
+    L.forward(ctx, x, &y, &c, act);
     return testing::dot(y, r);
   };
   TensorD y, dx;
   BatchNormT<double>::Cache c;
-  L.forward(ctx, x, &y, &c, post_slope);
-  L.backward(ctx, r, c, &dx, post_slope);
+  L.forward(ctx, x, &y, &c, act);
+  L.backward(ctx, r, c, &dx, act);
   std::vector<GradVar> vars{{"x", &x, &dx}, {"gamma", &L.gamma, &L.dgamma}, {"beta", &L.beta, &L.dbeta}};
   EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng));
   if (!training) {
@@ -45,16 +45,23 @@ TEST(BatchNormTest, GradientsEval2d) { check_bn({3, 2, 3, 2}, false, 32); }
 TEST(BatchNormTest, GradientsTrain1d) { check_bn({4, 5}, true, 33); }
 TEST(BatchNormTest, GradientsEval1d) { check_bn({4, 5}, false, 34); }
 // The fused (leaky) ReLU after the normalisation, forward and backward.
-TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) { check_bn({3, 2, 3, 2}, true, 36, 0.2); }
-TEST(BatchNormTest, GradientsTrainFusedReLU) { check_bn({3, 2, 3, 2}, true, 37, 0); }
-TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) { check_bn({4, 5}, false, 38, 0.2); }
+TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) {
+  check_bn({3, 2, 3, 2}, true, 36, Activation::kLeakyReLU);
+}
+TEST(BatchNormTest, GradientsTrainFusedReLU) {
+  check_bn({3, 2, 3, 2}, true, 37, Activation::kReLU);
+}
+TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) {
+  check_bn({4, 5}, false, 38, Activation::kLeakyReLU);
+}
 
 // The fused activation gives what BN followed by a separate activation gives (float, in place as
 // the model's blocks run it, odd map sizes for the vector loops' tails).
 TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
   ThreadPool pool(2);
   for (const bool training : {true, false}) {
-    for (const float slope : {0.f, 0.2f}) {
+    for (const Activation act : {Activation::kReLU, Activation::kLeakyReLU}) {
+      const float slope = act == Activation::kReLU ? 0.f : float(kLeakyReLUSlope);
       ExecContext ctx(&pool);
       ctx.training = training;
       Rng rng(40);
@@ -66,8 +73,8 @@ TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
       const Tensor dy = tensor_cast<float>(random_tensor(x.shape(), &rng));
       Tensor y_fused = x, dx_fused;
       BatchNorm::Cache cf;
-      fused.forward(ctx, y_fused, &y_fused, &cf, slope);
-      fused.backward(ctx, dy, cf, &dx_fused, slope);
+      fused.forward(ctx, y_fused, &y_fused, &cf, act);
+      fused.backward(ctx, dy, cf, &dx_fused, act);
       Tensor y_plain, dz, dx_plain;
       BatchNorm::Cache cp;
       plain.forward(ctx, x, &y_plain, &cp);

@@ -15,13 +15,16 @@ namespace transteleop {
 namespace {
 
 std::vector<double> train_curve(bool bf16, int steps) {
-  ConvBlock conv(0, 1, 8, 3, 2, 1, false, true, Activation::kLeakyReLU);  // (N,1,16,16) -> (N,8,8,8)
-  LinearBlock head(512, 4, false, Activation::kNone);
+  // (N, 1, 16, 16) -> (N, 8, 8, 8)
+  ConvBlock conv({.in = 1, .out = 8, .kernel = 3, .stride = 2, .pad = 1, .bias = false,
+                  .batch_norm = true, .act = Activation::kLeakyReLU});
+  LinearBlock head({.in = 512, .out = 4});
   Rng init_rng(3);
-  init_weight(&conv.conv.W, &init_rng);
-  init_weight(&head.fc.W, &init_rng);
-  std::vector<ParamRef> params = with_prefix("conv.", conv.params());
-  for (auto& p : with_prefix("head.", head.params())) params.push_back(p);
+  init_weight(&conv.layer.W, &init_rng);
+  init_weight(&head.layer.W, &init_rng);
+  std::vector<ParamRef> params;
+  append_params("conv.", conv.params(), &params);
+  append_params("head.", head.params(), &params);
   Adam adam(params, AdamOptions{0.01, 0.5, 0.999, 1e-8, 0});
 
   // Data: targets are a fixed smooth function of the image (its quadrant means).
