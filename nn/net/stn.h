@@ -24,6 +24,7 @@ struct Stn {
   const Tensor& forward(ExecContext& ctx, const Tensor& x);
   void backward(ExecContext& ctx, const Tensor& dy);
   std::vector<ParamRef> params();
+  std::vector<ParamRef> buffers() { return {}; }  // none (no batch norm)
   const Tensor& theta() const { return theta_; }  // (N, 6)
   // The usual start (the release does not do it): last FC weights 0, bias = identity.
   void init_identity();

@@ -102,35 +102,34 @@ void TeachNetBranchT<T>::backward(ExecContext& ctx, const TensorT<T>& d_embeddin
   stem_->backward(ctx, g_b_, nullptr);
 }
 
+// Each block's list (get(block)) under its name, in the order of the network.
 template <typename T>
-std::vector<ParamRefT<T>> TeachNetBranchT<T>::params() {
+template <typename Get>
+std::vector<ParamRefT<T>> TeachNetBranchT<T>::collect(Get get) {
   std::vector<ParamRefT<T>> p;
-  append_params("stem.", stem_->params(), &p);
+  append_params("stem.", get(*stem_), &p);
   for (size_t i = 0; i < stages_.size(); ++i) {
     const std::string s = "stage" + std::to_string(i) + ".";
-    append_params(s + "x1.", stages_[i]->x1.params(), &p);
-    append_params(s + "x2a.", stages_[i]->x2a.params(), &p);
-    append_params(s + "x2b.", stages_[i]->x2b.params(), &p);
-    append_params(s + "down.", stages_[i]->down.params(), &p);
+    append_params(s + "x1.", get(stages_[i]->x1), &p);
+    append_params(s + "x2a.", get(stages_[i]->x2a), &p);
+    append_params(s + "x2b.", get(stages_[i]->x2b), &p);
+    append_params(s + "down.", get(stages_[i]->down), &p);
   }
-  for (size_t i = 0; i < fc_.size(); ++i) append_params("fc" + std::to_string(i) + ".", fc_[i]->params(), &p);
+  for (size_t i = 0; i < fc_.size(); ++i)
+    append_params("fc" + std::to_string(i) + ".", get(*fc_[i]), &p);
+  return p;
+}
+
+template <typename T>
+std::vector<ParamRefT<T>> TeachNetBranchT<T>::params() {
+  std::vector<ParamRefT<T>> p = collect([](auto& block) { return block.params(); });
   append_params("head.", head_.params(), &p);
   return p;
 }
 
 template <typename T>
 std::vector<ParamRefT<T>> TeachNetBranchT<T>::buffers() {
-  std::vector<ParamRefT<T>> p;
-  append_params("stem.", stem_->buffers(), &p);
-  for (size_t i = 0; i < stages_.size(); ++i) {
-    const std::string s = "stage" + std::to_string(i) + ".";
-    append_params(s + "x1.", stages_[i]->x1.buffers(), &p);
-    append_params(s + "x2a.", stages_[i]->x2a.buffers(), &p);
-    append_params(s + "x2b.", stages_[i]->x2b.buffers(), &p);
-    append_params(s + "down.", stages_[i]->down.buffers(), &p);
-  }
-  for (size_t i = 0; i < fc_.size(); ++i) append_params("fc" + std::to_string(i) + ".", fc_[i]->buffers(), &p);
-  return p;
+  return collect([](auto& block) { return block.buffers(); });
 }
 
 template class TeachNetBranchT<float>;

@@ -48,6 +48,9 @@ class TeachNetBranchT {
   int flat_features() const { return flat_; }
 
  private:
+  template <typename Get>
+  std::vector<ParamRefT<T>> collect(Get get);  // stem, stages and FC layers, not the head
+
   struct Stage {
     Stage(int cin, int c);
     ConvBlockT<T> x1, x2a, x2b, down;

@@ -120,36 +120,30 @@ void TransteleopNet::backward(ExecContext& ctx, const Tensor& d_image, const Ten
   if (stn_) stn_->backward(ctx, g_enc_a_);
 }
 
-std::vector<ParamRef> TransteleopNet::params() {
+// Each part's list (get(part)) under the part's name, in the order of the network.
+template <typename Get>
+std::vector<ParamRef> TransteleopNet::collect(Get get) {
   std::vector<ParamRef> p;
-  auto add = [&](const std::string& prefix, std::vector<ParamRef> q) {
-    append_params(prefix, std::move(q), &p);
-  };
-  if (stn_) add("stn.", stn_->params());
-  for (size_t i = 0; i < enc_conv_.size(); ++i) add("enc.conv" + std::to_string(i) + ".", enc_conv_[i]->params());
-  for (size_t i = 0; i < enc_res_.size(); ++i) add("enc.res" + std::to_string(i) + ".", enc_res_[i]->params());
-  add("emb.pose.", emb_pose_->params());
-  add("emb.r.", emb_r_->params());
-  for (size_t i = 0; i < joint_.size(); ++i) add("joint.fc" + std::to_string(i) + ".", joint_[i]->params());
-  if (dec_fc_) add("dec.fc.", dec_fc_->params());
-  for (size_t i = 0; i < dec_up_.size(); ++i) add("dec.up" + std::to_string(i) + ".", dec_up_[i]->params());
-  if (dec_out_) add("dec.out.", dec_out_->params());
+  auto add = [&](const std::string& name, auto& part) { append_params(name, get(part), &p); };
+  if (stn_) add("stn.", *stn_);
+  for (size_t i = 0; i < enc_conv_.size(); ++i)
+    add("enc.conv" + std::to_string(i) + ".", *enc_conv_[i]);
+  for (size_t i = 0; i < enc_res_.size(); ++i)
+    add("enc.res" + std::to_string(i) + ".", *enc_res_[i]);
+  add("emb.pose.", *emb_pose_);
+  add("emb.r.", *emb_r_);
+  for (size_t i = 0; i < joint_.size(); ++i) add("joint.fc" + std::to_string(i) + ".", *joint_[i]);
+  if (dec_fc_) add("dec.fc.", *dec_fc_);
+  for (size_t i = 0; i < dec_up_.size(); ++i) add("dec.up" + std::to_string(i) + ".", *dec_up_[i]);
+  if (dec_out_) add("dec.out.", *dec_out_);
   return p;
 }
 
+std::vector<ParamRef> TransteleopNet::params() {
+  return collect([](auto& part) { return part.params(); });
+}
 std::vector<ParamRef> TransteleopNet::buffers() {
-  std::vector<ParamRef> p;
-  auto add = [&](const std::string& prefix, std::vector<ParamRef> q) {
-    append_params(prefix, std::move(q), &p);
-  };
-  for (size_t i = 0; i < enc_conv_.size(); ++i) add("enc.conv" + std::to_string(i) + ".", enc_conv_[i]->buffers());
-  for (size_t i = 0; i < enc_res_.size(); ++i) add("enc.res" + std::to_string(i) + ".", enc_res_[i]->buffers());
-  add("emb.pose.", emb_pose_->buffers());
-  add("emb.r.", emb_r_->buffers());
-  for (size_t i = 0; i < joint_.size(); ++i) add("joint.fc" + std::to_string(i) + ".", joint_[i]->buffers());
-  if (dec_fc_) add("dec.fc.", dec_fc_->buffers());
-  for (size_t i = 0; i < dec_up_.size(); ++i) add("dec.up" + std::to_string(i) + ".", dec_up_[i]->buffers());
-  return p;
+  return collect([](auto& part) { return part.buffers(); });
 }
 
 int64_t TransteleopNet::num_params() {

@@ -69,6 +69,9 @@ class TransteleopNet {
   const TransteleopConfig& config() const { return config_; }  // widths resolved
 
  private:
+  template <typename Get>
+  std::vector<ParamRef> collect(Get get);
+
   TransteleopConfig config_;
   std::unique_ptr<Stn> stn_;
   std::vector<std::unique_ptr<ConvBlock>> enc_conv_;  // stem + 4 downsampling
