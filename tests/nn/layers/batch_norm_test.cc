@@ -13,14 +13,14 @@ namespace {
 using testing::random_tensor;
 using testing::TensorD;
 
-// The case of L with a fused activation of slope post_slope (1: none), in place (y aliases x)
+// The case of L with the fused activation act, in place (y aliases x)
 // when in_place, as the models' blocks run it. Draws gamma in [0.5, 1.5] and the running
 // variance in [0.5, 2].
 template <typename T>
 testing::LayerCase<T> bn_case(BatchNormT<T>& L, typename BatchNormT<T>::Cache* c,
-                              const Shape& shape, double post_slope, bool in_place) {
+                              const Shape& shape, Activation act, bool in_place) {
   testing::LayerCase<T> lc;
-  lc.name = "BatchNorm(" + std::to_string(L.channels) + ") slope " + std::to_string(post_slope);
+  lc.name = "BatchNorm(" + std::to_string(L.channels) + ") activation " + std::to_string(int(act));
   lc.inputs = {{"x", shape, testing::uniform_fill(-2, 2)}};
   lc.params = L.params();
   lc.init = [&L](Rng* rng) {
@@ -29,29 +29,29 @@ testing::LayerCase<T> bn_case(BatchNormT<T>& L, typename BatchNormT<T>::Cache* c
     L.running_mean = tensor_cast<T>(random_tensor(L.running_mean.shape(), rng));
     L.running_var = tensor_cast<T>(random_tensor(L.running_var.shape(), rng, 0.5, 2));
   };
-  lc.forward = [&L, c, post_slope, in_place](ExecContext& ctx, const std::vector<TensorT<T>>& x,
+  lc.forward = [&L, c, act, in_place](ExecContext& ctx, const std::vector<TensorT<T>>& x,
                                              std::vector<TensorT<T>>* y) {
     *c = {};
     y->resize(1);
     TensorT<T>& out = (*y)[0];
     if (in_place) out.copy_from(x[0]);
-    L.forward(ctx, in_place ? out : x[0], &out, c, T(post_slope));
+    L.forward(ctx, in_place ? out : x[0], &out, c, act);
   };
-  lc.backward = [&L, c, post_slope](ExecContext& ctx, const std::vector<TensorT<T>>& dy,
+  lc.backward = [&L, c, act](ExecContext& ctx, const std::vector<TensorT<T>>& dy,
                                     std::vector<TensorT<T>>* dx) {
-    L.backward(ctx, dy[0], *c, &(*dx)[0], T(post_slope));
+    L.backward(ctx, dy[0], *c, &(*dx)[0], act);
   };
   return lc;
 }
 
-void check_bn(const Shape& shape, bool training, uint64_t seed, double post_slope = 1) {
+void check_bn(const Shape& shape, bool training, uint64_t seed, Activation act = Activation::kNone) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   ctx.training = training;
   Rng rng(seed);
   BatchNormT<double> L(shape[1]);
   BatchNormT<double>::Cache c;
-  auto lc = bn_case(L, &c, shape, post_slope, false);
+  auto lc = bn_case(L, &c, shape, act, false);
   TensorD drawn_running_mean;
   lc.init = [&, draw = lc.init](Rng* r) {
     draw(r);
@@ -68,9 +68,13 @@ TEST(BatchNormTest, GradientsEval2d) { check_bn({3, 2, 3, 2}, false, 32); }
 TEST(BatchNormTest, GradientsTrain1d) { check_bn({4, 5}, true, 33); }
 TEST(BatchNormTest, GradientsEval1d) { check_bn({4, 5}, false, 34); }
 // The fused (leaky) ReLU after the normalisation, forward and backward.
-TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) { check_bn({3, 2, 3, 2}, true, 36, 0.2); }
-TEST(BatchNormTest, GradientsTrainFusedReLU) { check_bn({3, 2, 3, 2}, true, 37, 0); }
-TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) { check_bn({4, 5}, false, 38, 0.2); }
+TEST(BatchNormTest, GradientsTrainFusedLeakyReLU) {
+  check_bn({3, 2, 3, 2}, true, 36, Activation::kLeakyReLU);
+}
+TEST(BatchNormTest, GradientsTrainFusedReLU) { check_bn({3, 2, 3, 2}, true, 37, Activation::kReLU); }
+TEST(BatchNormTest, GradientsEvalFusedLeakyReLU) {
+  check_bn({4, 5}, false, 38, Activation::kLeakyReLU);
+}
 
 // BatchNorm L followed by a separate (leaky) ReLU of slope `slope`, out of place.
 testing::LayerCase<float> bn_then_activation_case(BatchNorm& L, BatchNorm::Cache* c,
@@ -103,14 +107,15 @@ testing::LayerCase<float> bn_then_activation_case(BatchNorm& L, BatchNorm::Cache
 TEST(BatchNormTest, FusedActivationMatchesSeparateLayers) {
   ThreadPool pool(2);
   for (const bool training : {true, false}) {
-    for (const float slope : {0.f, 0.2f}) {
+    for (const Activation act : {Activation::kReLU, Activation::kLeakyReLU}) {
+      const float slope = act == Activation::kReLU ? 0.f : float(kLeakyReLUSlope);
       ExecContext ctx(&pool);
       ctx.training = training;
       Rng rng(40);
       BatchNorm fused(5), plain(5);
       BatchNorm::Cache cf, cp;
       const Shape shape{3, 5, 7, 9};
-      auto fused_case = bn_case(fused, &cf, shape, slope, true);
+      auto fused_case = bn_case(fused, &cf, shape, act, true);
       auto plain_case = bn_then_activation_case(plain, &cp, shape, slope);
       fused_case.init = [&](Rng* r) {
         fused.gamma = tensor_cast<float>(random_tensor(fused.gamma.shape(), r, 0.5, 1.5));
