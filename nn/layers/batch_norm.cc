@@ -45,8 +45,8 @@ double row_sum(int64_t n, F&& f) {
 // The per-row passes, as functions of pointers and values so that they vectorise (inside the
 // parallel_for lambdas, captured references defeat GCC's vectoriser). y may be x and dx may be dy
 // (in place): element i is read before it is written, so there is no dependence across i. The
-// selects of the fused activation vectorise only because tt_train builds with -fno-trapping-math
-// (train/CMakeLists.txt); without it these loops are scalar.
+// selects of the fused activation vectorise only because tt_nn builds with -fno-trapping-math
+// (nn/CMakeLists.txt); without it these loops are scalar.
 template <typename T>
 void normalize_row(int64_t n, const T* x, T* y, T* __restrict xhat, T mean, T inv, T g, T bt, T slope) {
 #pragma GCC ivdep
