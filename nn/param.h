@@ -30,8 +30,8 @@ void zero_grads(const std::vector<ParamRefT<T>>& params) {
   for (auto& p : params) p.grad->zero();
 }
 
-// The same, each large gradient split over the pool (a step's gradients are the model's size:
-// 150 MB for the compact Transteleop, zeroed at every step).
+// The same, each large gradient split over the pool (a step's gradients are the model's size,
+// zeroed at every step).
 template <typename T>
 void zero_grads(const std::vector<ParamRefT<T>>& params, ThreadPool& pool) {
   constexpr int64_t kChunk = int64_t(1) << 16;

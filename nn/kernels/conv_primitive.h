@@ -1,9 +1,9 @@
 // oneDNN's direct convolution primitives (forward, backward data, backward weights; fp32 or bf16
 // inputs with fp32 accumulation) for Conv2d and ConvTranspose2d on one thread's chunk of images.
 // Our tensors stay NCHW; each call reorders its inputs into the blocked layouts the JIT kernels
-// want (nChw16c, OIhw16i16o, ...) and its output back. On this CPU they measure 1.2-1.9x the
-// im2col + sgemm path in fp32 and 2.5-3x in bf16 for the encoder/decoder shapes (>= 16 channels
-// on both sides); thin layers (1 input or output channel) stay on im2col + GEMM.
+// want (nChw16c, OIhw16i16o, ...) and its output back. They are faster than the im2col + sgemm
+// path in fp32 and more so in bf16 for the encoder/decoder shapes (>= 16 channels on both sides;
+// docs/performance.md); thin layers (1 input or output channel) stay on im2col + GEMM.
 //
 // Primitives, reorders and the blocked activation buffers are cached per calling thread and shape
 // (grow-only), so steady-state calls create nothing. Weights are reordered once per forward into
@@ -25,9 +25,9 @@ struct ConvPrimitiveShape {
   int n = 0, in_channels = 0, in_h = 0, in_w = 0;
   int out_channels = 0, out_h = 0, out_w = 0;
   int kernel = 0, stride = 1, pad = 0;
-  // Ask for oneDNN's Winograd F(4x4, 3x3) kernels (3x3, stride 1, fp32): 1.4-1.9x the direct ones
-  // on the 512-channel 8x8 -> 6x6 residual convs, with rounding differences of about 1e-6 of the
-  // output scale. Shapes without a Winograd kernel take the direct ones.
+  // Ask for oneDNN's Winograd F(4x4, 3x3) kernels (3x3, stride 1, fp32): faster than the direct
+  // ones on the 512-channel 8x8 -> 6x6 residual convs, with rounding differences of about 1e-6 of
+  // the output scale. Shapes without a Winograd kernel take the direct ones.
   bool winograd = false;
   // OpenMP team size of the call: 1 = this thread alone (the layers split the batch over their
   // pool); > 1 = one whole-batch call that oneDNN spreads over a team of that many threads.
@@ -61,12 +61,10 @@ struct ConvPrimitiveWeights {
 bool conv_primitive_wanted(const ConvPrimitiveShape& s);
 // Whether a layer whose forward runs on the primitives should run its backward passes on them
 // too. False for fp32 3x3 stride-2 layers (the encoder's downsampling convs, the decoder's
-// deconvs) on CPUs where oneDNN has no AVX-512 kernels: there its `jit:avx2` backward weights
-// runs at about 30-40 GFLOP/s against 45-55 forward, and the layers' im2col + sgemm backward
-// measured faster (bench/conv.cc: the compact step's eight such layers, forward + backward,
-// 0.88-0.93x the time with the backward on the primitives, at 1 and at 2 threads; per layer 0.64-1.06x,
-// the two 96x96 / 48x48 convs about equal). Their forward stays on the primitives, which
-// measured faster or equal there. On AVX-512 the primitives measured faster in all three passes.
+// deconvs) on CPUs where oneDNN has no AVX-512 kernels: there its `jit:avx2` backward weights is
+// slower than its forward, and the layers' im2col + sgemm backward is faster over the compact
+// step's eight such layers (bench/conv.cc; figures in docs/performance.md). Their forward stays on
+// the primitives, faster or equal there. On AVX-512 the primitives are faster in all three passes.
 bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s);
 // Whether oneDNN provides all three primitives for this shape (creates and caches them).
 bool conv_primitive_supported(const ConvPrimitiveShape& s);

@@ -65,9 +65,8 @@ struct DirectConvGeometry {
 namespace direct_conv_detail {
 // One output row segment of NV vectors at (o, oh, ow0); NV is a template parameter so the
 // accumulators live in registers. Only the last vector can be partial (kPartial): the others
-// use plain loads, since AVX2's masked loads (vmaskmovps) run at half their rate or less on the
-// Zen 3 machine (the output conv's forward ran at 12 GFLOP/s per core with every load masked, 30 with
-// plain loads).
+// use plain loads, since AVX2's masked loads (vmaskmovps) run at half their rate or less on
+// Zen 3 (docs/performance.md).
 template <int NV, bool kPartial>
 inline void forward_segment(const DirectConvGeometry& g, const float* x, const float* W, float* y, int o,
                             int oh, int ow0, int OW) {
@@ -81,9 +80,9 @@ inline void forward_segment(const DirectConvGeometry& g, const float* x, const f
       const float* xr = x + c * in_plane + int64_t(oh + i) * g.width + ow0;
       const float* w = W + ((int64_t(o) * g.channels + c) * k + i) * k;
       for (int j = 0; j < k; ++j) {
-        // The NV loads first, then the FMAs: measured 1.15-1.25x the interleaved order on the
-        // output conv and its adjoint (GCC 12). Several output channels per segment sharing the
-        // loads measured slower (0.9x at 4 and 8).
+        // The NV loads first, then the FMAs: faster than the interleaved order on the output
+        // conv and its adjoint (GCC 12). Several output channels per segment sharing the loads
+        // were slower (at 4 and 8).
         Vec xv[NV];
         for (int v = 0; v < NV; ++v)
           xv[v] = kPartial && v == NV - 1 ? load(last, xr + j + kLanes * v) : load(xr + j + kLanes * v);
@@ -159,7 +158,7 @@ namespace direct_conv_detail {
 // dW[o][c][i][j0 + j] += sum_{oh, ow} dy[o][oh][ow] x[c][oh + i][ow + j0 + j], j < NJ: NJ dot
 // products sharing each dy load, per-lane partial sums reduced at the end. NJ is a template
 // parameter so the accumulators stay in registers (a run-time count spilled them to the stack
-// at every step: 13 GFLOP/s per core on the output conv's weights).
+// at every step).
 template <int NJ>
 inline void weight_row(const DirectConvGeometry& g, const float* x, const float* dy, float* dw, int o, int c, int i,
                        int j0) {

@@ -19,8 +19,8 @@ struct GemmArgs {
 template <typename T>
 void gemm_reference(const GemmArgs& g, const T* a, const T* b, T* c);
 
-// oneDNN's JIT sgemm (on the AVX-512 machine ~190 vs ~90 GFLOP/s per core for OpenBLAS 0.3.21;
-// on the AVX2 one both run at 55-80, within this machine's noise of each other).
+// oneDNN's JIT sgemm (faster than OpenBLAS on the AVX-512 machine, as fast on the AVX2 one:
+// docs/performance.md).
 void gemm_fast(const GemmArgs& g, const float* a, const float* b, float* c);
 
 // Optional bf16 copies of a gemm_bf16 operand, in the same layout and with the same leading

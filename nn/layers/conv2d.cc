@@ -116,9 +116,9 @@ ConvPrimitiveShape primitive_shape(const Conv2dT<float>& L, const Shape& xs, con
 
 // Stride-1 unpadded layers with a thin output (fewer than 16 output channels, at most as many as
 // input channels: the decoder's 32 -> 1 output conv) take the direct loops, images split across
-// threads (measured 2.9x (forward) and 3.2x (backward) the im2col + GEMM path on the output conv;
-// on the 1 -> 32 first conv the GEMM path is faster, so thin inputs stay there). bf16 does not
-// apply: these are not matrix products.
+// threads (faster than the im2col + GEMM path on the output conv, forward and backward; on the
+// 1 -> 32 first conv the GEMM path is faster, so thin inputs stay there). bf16 does not apply:
+// these are not matrix products.
 #if defined(TT_HAVE_DIRECT_CONV)
 bool use_direct(const Conv2dT<float>& L) {
   return L.stride == 1 && L.padding == 0 && L.out_channels < 16 && L.out_channels <= L.in_channels;
@@ -352,8 +352,8 @@ void forward_winograd(ExecContext& ctx, const Conv2dT<float>& L, const Tensor& x
   add_bias(ctx, L, n, int64_t(ys[2]) * ys[3], y->data());
 }
 
-// The input tiles V are the forward's (1.56x the padded input for F(3x3, 3x3): 6.5 MB per
-// residual conv of a batch of 32, against recomputing them, 5% of the conv's time). The products
+// The input tiles V are the forward's (1.56x the padded input for F(3x3, 3x3)), kept rather than
+// transposed and transformed again. The products
 // see the whole batch, so dU is one array: no per-thread parts to hold and sum.
 void backward_winograd(ExecContext& ctx, Conv2dT<float>& L, const Tensor& x, const Tensor& dy,
                        const Conv2dT<float>::Cache& c, Tensor* dx) {

@@ -15,12 +15,11 @@
 namespace transteleop {
 
 // Winograd layers run as one whole-batch oneDNN call on an OpenMP team of the pool's size instead
-// of one call per thread on its share of the batch: measured 1.3x on the residual convs (512 ->
-// 512, 8x8, batch 32, 2 threads: 34 vs 45 ms for forward + both backward passes), because the
+// of one call per thread on its share of the batch: faster on the residual convs, because the
 // team shares the weight transforms that every batch-split thread would redo. The pool's own
-// threads sleep meanwhile. The direct kernels measured slower this way over the whole compact
-// step (29.9 vs 33.3 img/s), so they keep the batch split. Returns the whole-batch shape in *w
-// when this applies.
+// threads sleep meanwhile. The direct kernels are slower this way over the whole compact step
+// (docs/performance.md), so they keep the batch split. Returns the whole-batch shape in *w when
+// this applies.
 inline bool whole_batch_call(const ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w) {
   const int threads = ctx.pool->num_threads();
   if (threads <= 1 || !s.winograd || s.n < 2 * threads) return false;
