@@ -1,5 +1,8 @@
 // A parameter as the optimizer, the checkpoint writer and the gradient check see it:
 // a name, the values and the gradient of the same size (layers accumulate into grad).
+// Gradient storage is made when training asks for it: a layer holds no gradient memory until its
+// first backward, zero_grads or allocate_grads (an optimizer's constructor calls it), so a
+// forward-only user (an inference engine) carries none.
 #pragma once
 
 #include <algorithm>
@@ -25,8 +28,22 @@ void append_params(const std::string& prefix, std::vector<ParamRefT<T>> from,
   for (auto& p : from) to->push_back({prefix + p.name, p.value, p.grad});
 }
 
+// Sizes *grad like value, zeroed, unless it already is (then its values are kept: the layers
+// accumulate into it).
+template <typename T>
+void ensure_grad(const TensorT<T>& value, TensorT<T>* grad) {
+  if (grad->shape() != value.shape()) grad->resize_zero(value.shape());
+}
+
+// Every parameter's gradient sized as its value (zero where newly made).
+template <typename T>
+void allocate_grads(const std::vector<ParamRefT<T>>& params) {
+  for (auto& p : params) ensure_grad(*p.value, p.grad);
+}
+
 template <typename T>
 void zero_grads(const std::vector<ParamRefT<T>>& params) {
+  allocate_grads(params);
   for (auto& p : params) p.grad->zero();
 }
 
@@ -35,6 +52,7 @@ void zero_grads(const std::vector<ParamRefT<T>>& params) {
 template <typename T>
 void zero_grads(const std::vector<ParamRefT<T>>& params, ThreadPool& pool) {
   constexpr int64_t kChunk = int64_t(1) << 16;
+  allocate_grads(params);
   for (auto& p : params) {
     T* g = p.grad->data();
     if (p.grad->size() < 2 * kChunk) {

@@ -9,8 +9,6 @@ BatchNormT<T>::BatchNormT(int c, double e, double m) : channels(c), eps(e), mome
   gamma.resize({c});
   gamma.fill(T(1));
   beta.resize_zero({c});
-  dgamma.resize_zero({c});
-  dbeta.resize_zero({c});
   running_mean.resize_zero({c});
   running_var.resize({c});
   running_var.fill(T(1));
@@ -221,6 +219,8 @@ void BatchNormT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache
                              TensorT<T>* dx, T post_slope) {
   const Shape& s = c.xhat.shape();
   TT_CHECK(dy.shape() == s, "batch norm backward: dy ", dy.shape(), " expected ", s);
+  ensure_grad(gamma, &dgamma);
+  ensure_grad(beta, &dbeta);
   const int N = s[0];
   const int64_t S = spatial(s);
   if (dx) dx->resize(s);

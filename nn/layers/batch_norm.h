@@ -21,7 +21,7 @@ struct BatchNormT {
   int channels;
   double eps, momentum;
   TensorT<T> gamma, beta;              // params: (C), (C)
-  TensorT<T> dgamma, dbeta;            // grads
+  TensorT<T> dgamma, dbeta;            // grads, empty until the first backward (nn/param.h)
   TensorT<T> running_mean, running_var;  // buffers (C): updated by training-mode forward
 
   struct Cache {

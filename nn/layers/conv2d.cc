@@ -19,11 +19,7 @@ Conv2dT<T>::Conv2dT(int cin, int cout, int k, int s, int p, bool bias)
     : in_channels(cin), out_channels(cout), kernel(k), stride(s), padding(p), has_bias(bias) {
   TT_CHECK(cin > 0 && cout > 0 && k > 0 && s > 0 && p >= 0, "bad conv config");
   W.resize_zero({cout, cin, k, k});
-  dW.resize_zero(W.shape());
-  if (bias) {
-    b.resize_zero({cout});
-    db.resize_zero({cout});
-  }
+  if (bias) b.resize_zero({cout});
 }
 
 template <typename T>
@@ -409,6 +405,8 @@ template <typename T>
 void Conv2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx) {
   TT_CHECK(c.x && dy.shape() == output_shape(c.x->shape()), "conv backward: dy ", dy.shape(),
            " does not match the forward output");
+  ensure_grad(W, &dW);
+  if (has_bias) ensure_grad(b, &db);
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
       if (use_our_winograd(ctx, *this)) return backward_winograd(ctx, *this, *c.x, dy, c, dx);

@@ -20,7 +20,8 @@ struct Conv2dT {
   int in_channels, out_channels, kernel, stride, padding;
   bool has_bias;
   TensorT<T> W, b;    // params: (Cout, Cin, k, k), (Cout) (empty without bias)
-  TensorT<T> dW, db;  // grads, same shapes; backward() accumulates (+=)
+  TensorT<T> dW, db;  // grads, same shapes, empty until the first backward (nn/param.h),
+                      // which accumulates into them (+=)
 
   struct Cache {
     const TensorT<T>* x = nullptr;  // the forward input, kept alive by the caller

@@ -24,11 +24,7 @@ ConvTranspose2dT<T>::ConvTranspose2dT(int cin, int cout, int k, int s, int p, in
   TT_CHECK(cin > 0 && cout > 0 && k > 0 && s > 0 && p >= 0 && op >= 0 && op < s,
            "bad transposed conv config (output_padding must be < stride)");
   W.resize_zero({cin, cout, k, k});
-  dW.resize_zero(W.shape());
-  if (bias) {
-    b.resize_zero({cout});
-    db.resize_zero({cout});
-  }
+  if (bias) b.resize_zero({cout});
 }
 
 template <typename T>
@@ -235,6 +231,8 @@ void ConvTranspose2dT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const
                                    TensorT<T>* dx) {
   TT_CHECK(c.x && dy.shape() == output_shape(c.x->shape()), "deconv backward: dy ", dy.shape(),
            " does not match the forward output");
+  ensure_grad(W, &dW);
+  if (has_bias) ensure_grad(b, &db);
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
       const ConvPrimitiveShape s = primitive_shape(*this, c.x->shape(), dy.shape(), ctx.bf16);

@@ -22,7 +22,8 @@ struct ConvTranspose2dT {
   int in_channels, out_channels, kernel, stride, padding, output_padding;
   bool has_bias;
   TensorT<T> W, b;    // params: (Cin, Cout, k, k) (PyTorch's layout), (Cout)
-  TensorT<T> dW, db;  // grads, same shapes; backward() accumulates (+=)
+  TensorT<T> dW, db;  // grads, same shapes, empty until the first backward (nn/param.h),
+                      // which accumulates into them (+=)
 
   struct Cache {
     const TensorT<T>* x = nullptr;

@@ -11,11 +11,7 @@ template <typename T>
 LinearT<T>::LinearT(int in, int out, bool bias) : in_features(in), out_features(out), has_bias(bias) {
   TT_CHECK(in > 0 && out > 0, "bad linear config ", in, " -> ", out);
   W.resize_zero({out, in});
-  dW.resize_zero(W.shape());
-  if (bias) {
-    b.resize_zero({out});
-    db.resize_zero({out});
-  }
+  if (bias) b.resize_zero({out});
 }
 
 template <typename T>
@@ -58,6 +54,8 @@ void LinearT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c
   const int N = x.dim(0);
   TT_CHECK(dy.shape() == Shape({N, out_features}), "linear backward: dy ", dy.shape(),
            " expected (", N, ", ", out_features, ")");
+  ensure_grad(W, &dW);
+  if (has_bias) ensure_grad(b, &db);
   const bool fast = ctx.fast && std::is_same_v<T, float>;
   ctx.pool->parallel_for(out_features, [&](int64_t o0, int64_t o1, int) {
     // dW[o0:o1] (rows, in) += dy[:, o0:o1]^T (rows, N) * x (N, in)

@@ -17,7 +17,8 @@ struct LinearT {
   int in_features, out_features;
   bool has_bias;
   TensorT<T> W, b;    // params: (out, in), (out)
-  TensorT<T> dW, db;  // grads, same shapes; backward() accumulates (+=)
+  TensorT<T> dW, db;  // grads, same shapes, empty until the first backward (nn/param.h),
+                      // which accumulates into them (+=)
 
   struct Cache {
     const TensorT<T>* x = nullptr;

@@ -9,6 +9,7 @@ Adam::Adam(std::vector<ParamRef> params, const AdamOptions& options)
   TT_CHECK(options.lr > 0 && options.beta1 >= 0 && options.beta1 < 1 && options.beta2 >= 0 &&
                options.beta2 < 1 && options.eps > 0,
            "bad Adam options");
+  allocate_grads(params_);  // step() reads every gradient, touched by a backward or not
   for (auto& p : params_) {
     m_.emplace_back(p.value->shape());
     m_.back().zero();

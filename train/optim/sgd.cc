@@ -5,6 +5,7 @@ namespace transteleop {
 Sgd::Sgd(std::vector<ParamRef> params, const SgdOptions& options)
     : params_(std::move(params)), options_(options) {
   TT_CHECK(options.lr > 0 && options.momentum >= 0, "bad SGD options");
+  allocate_grads(params_);  // step() reads every gradient, touched by a backward or not
   for (auto& p : params_) {
     velocity_.emplace_back(p.value->shape());
     velocity_.back().zero();
