@@ -1,12 +1,22 @@
 // 2-D convolution (cross-correlation, as in PyTorch), square kernel, zero padding.
 //   y[n][o][oh][ow] = b[o] + sum_{c,i,j} W[o][c][i][j] * x[n][c][oh*s - p + i][ow*s - p + j]
 // x: (N, Cin, H, W), y: (N, Cout, OH, OW), OH = (H + 2p - k) / s + 1.
+// The layer is the contract and the choice of backend (nn/kernels/): double runs the reference
+// loops; float with ctx.fast takes, in order, our Winograd (3x3 stride 1, >= 16 channels, asked
+// for, oneDNN without Winograd kernels), oneDNN's primitives (>= 16 channels on both sides),
+// the direct loops (thin stride-1 unpadded outputs), else im2col + GEMM. The backward runs on
+// the forward's backend (a primitive forward's on im2col + GEMM where backward_on_primitives
+// says so).
 #pragma once
 
 #include <cstdint>
+#include <variant>
 #include <vector>
 
 #include "nn/exec_context.h"
+#include "nn/kernels/conv2d_gemm.h"
+#include "nn/kernels/conv2d_winograd.h"
+#include "nn/kernels/conv_args.h"
 #include "nn/kernels/conv_primitive.h"
 #include "nn/param.h"
 #include "nn/tensor.h"
@@ -23,13 +33,12 @@ struct Conv2dT {
   TensorT<T> dW, db;  // grads, same shapes, empty until the first backward (nn/param.h),
                       // which accumulates into them (+=)
 
+  // What the forward leaves for the backward: its input, the backend it ran on and that
+  // backend's state (none for the reference and direct loops).
   struct Cache {
     const TensorT<T>* x = nullptr;  // the forward input, kept alive by the caller
-    std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by forward on the bf16 GEMM path
-    ConvPrimitiveWeights W_prim;   // W in the oneDNN primitives' layouts (primitive path)
-    std::vector<float> W_wino;     // W transformed for our Winograd path, (P, O, C)
-    int W_wino_tile = 0;           // its output tile m (2 or 3), set by the forward
-    std::vector<float> V_wino;     // the forward's transformed input tiles, (P, T, C), for the backward
+    ConvBackend backend = ConvBackend::kReference;
+    std::variant<std::monostate, ConvGemmState, ConvPrimitiveWeights, ConvWinogradState> state;
   };
 
   Shape output_shape(const Shape& x) const;
@@ -37,6 +46,9 @@ struct Conv2dT {
   // Writes dx (skipped when dx is null, e.g. for the first layer), adds into dW, db.
   void backward(ExecContext& ctx, const TensorT<T>& dy, const Cache& c, TensorT<T>* dx);
   std::vector<ParamRefT<T>> params();
+  // The view of W, b and the geometry that the backends (nn/kernels/conv2d_*.h) take.
+  ConvParamsT<T> args() const { return {in_channels, out_channels, kernel, stride, padding, has_bias, W, b}; }
+  ConvGradsT<T> grads() { return {dW, db}; }
 };
 
 using Conv2d = Conv2dT<float>;

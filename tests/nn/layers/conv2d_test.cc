@@ -31,7 +31,7 @@ ConvRun run_conv(ExecContext& ctx, Conv2d& L, const Tensor& x, const Tensor& dy)
   L.backward(ctx, dy, c, &r.dx);
   r.dW = L.dW;
   r.db = L.db;
-  r.primitive = c.W_prim.prepared;
+  r.primitive = c.backend == ConvBackend::kPrimitives;
   return r;
 }
 

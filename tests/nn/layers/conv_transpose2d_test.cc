@@ -137,7 +137,7 @@ TEST(ConvTranspose2dTest, PrimitivePathMatchesReference) {
       L.forward(*ctxs[i], x, &y[i], &c);
       L.backward(*ctxs[i], dy, c, &dx[i]);
       if (i > 0) {
-        EXPECT_EQ(c.W_prim.prepared, i == 2 ? usable16 : usable) << "the layer takes the primitive path iff usable";
+        EXPECT_EQ(c.backend == ConvBackend::kPrimitives, i == 2 ? usable16 : usable) << "the layer takes the primitive path iff usable";
       }
       dW[i] = L.dW;
       db[i] = L.db;
