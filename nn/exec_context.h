@@ -1,6 +1,6 @@
 // What a layer needs to run besides its inputs: the thread pool, the mode (train/eval), which
-// kernels to use, and per-thread scratch buffers shared by all layers (grow-only, so a
-// steady-state step does not allocate).
+// kernels to use, per-thread scratch buffers shared by all layers and the kernels' per-thread
+// state (all grow-only, so a steady-state step does not allocate).
 #pragma once
 
 #include <array>
@@ -8,12 +8,17 @@
 
 #include "core/thread_pool.h"
 #include "nn/collective.h"
+#include "nn/kernels/kernel_workspace.h"
 #include "nn/tensor.h"
 
 namespace transteleop {
 
 struct ExecContext {
-  explicit ExecContext(ThreadPool* pool_in) : pool(pool_in), scratch_(pool_in->num_threads()) {}
+  explicit ExecContext(ThreadPool* pool_in)
+      : pool(pool_in), scratch_(pool_in->num_threads()), workspaces_(pool_in->num_threads()) {}
+  // The kernel state belongs to this context's threads: a copy would share or duplicate it.
+  ExecContext(const ExecContext&) = delete;
+  ExecContext& operator=(const ExecContext&) = delete;
 
   ThreadPool* pool;
   bool training = true;  // BatchNorm uses batch statistics, Dropout drops
@@ -44,10 +49,15 @@ struct ExecContext {
   // Winograd path's transformed tiles); contents are garbage between layer calls.
   static constexpr int kSharedSlots = 3;
   Tensor& shared_scratch(int slot) { return shared_[slot]; }
+  // The kernel state of pool thread `thread` (nn/kernels/kernel_workspace.h): the primitives
+  // and buffers the kernels keep between calls. Thread 0 is the calling thread, which also runs
+  // the calls made outside parallel loops.
+  KernelWorkspace& workspace(int thread) { return workspaces_[thread]; }
 
  private:
   std::vector<std::array<Tensor, kScratchSlots>> scratch_;
   std::array<Tensor, kSharedSlots> shared_;
+  std::vector<KernelWorkspace> workspaces_;
 };
 
 }  // namespace transteleop

@@ -42,7 +42,7 @@ void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x,
           im2col_rows(geo, x.data() + n * x_img, r0, r1, col.data(), ct);
           GemmArgs a;
           a.m = L.out_channels, a.n = ct, a.k = K, a.lda = K, a.ldb = ct, a.ldc = hw;
-          gemm(true, ctx.bf16, a, L.W.data(), col.data(), yn + int64_t(r0) * OW, w16);
+          gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), col.data(), yn + int64_t(r0) * OW, w16);
         }
         if (L.has_bias)
           for (int o = 0; o < L.out_channels; ++o)
@@ -53,7 +53,7 @@ void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x,
       float* dst = g == 1 ? y->data() + n * L.out_channels * hw : out.data();
       GemmArgs a;
       a.m = L.out_channels, a.n = cols, a.k = K, a.lda = K, a.ldb = cols, a.ldc = cols;
-      gemm(true, ctx.bf16, a, L.W.data(), col.data(), dst, w16);
+      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), col.data(), dst, w16);
       if (g > 1) scatter_images(out.data(), int(n), g, L.out_channels, hw, y->data());
       if (L.has_bias)
         for (int k = 0; k < g; ++k)
@@ -100,14 +100,14 @@ void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x
           GemmArgs a;
           a.trans_b = true, a.m = Cout, a.n = K, a.k = ct, a.lda = hw, a.ldb = ct, a.ldc = K;
           a.beta = reduce.beta_for(t);
-          gemm(true, ctx.bf16, a, dyt, col.data(), dW_t);
+          gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, dyt, col.data(), dW_t);
           if (db_t)
             for (int o = 0; o < Cout; ++o)
               for (int64_t p = 0; p < ct; ++p) db_t[o] += dyt[o * hw + p];
           if (dxn) {
             GemmArgs d;
             d.trans_a = true, d.m = K, d.n = ct, d.k = Cout, d.lda = K, d.ldb = hw, d.ldc = ct;
-            gemm(true, ctx.bf16, d, L.W.data(), dyt, col.data(), w16);
+            gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, d, L.W.data(), dyt, col.data(), w16);
             col2im_add_rows(geo, col.data(), ct, r0, r1, dxn);
           }
         }
@@ -123,7 +123,7 @@ void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x
       GemmArgs a;
       a.trans_b = true, a.m = Cout, a.n = K, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = K;
       a.beta = reduce.beta_for(t);
-      gemm(true, ctx.bf16, a, dyp, col.data(), dW_t);
+      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, dyp, col.data(), dW_t);
       if (db_t)
         for (int o = 0; o < Cout; ++o)
           for (int64_t p = 0; p < cols; ++p) db_t[o] += dyp[o * cols + p];
@@ -131,7 +131,7 @@ void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x
         // dcol (K, cols) = W^T (K, Cout) * dy (Cout, cols), then scattered back to the pixels.
         GemmArgs d;
         d.trans_a = true, d.m = K, d.n = cols, d.k = Cout, d.lda = K, d.ldb = cols, d.ldc = cols;
-        gemm(true, ctx.bf16, d, L.W.data(), dyp, col.data(), w16);
+        gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, d, L.W.data(), dyp, col.data(), w16);
         for (int k = 0; k < g; ++k) {
           float* dxn = dx->data() + (n + k) * x_img;
           std::fill(dxn, dxn + x_img, 0.f);

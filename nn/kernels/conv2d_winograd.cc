@@ -33,14 +33,14 @@ void conv2d_winograd_forward(ExecContext& ctx, const ConvParams& L, const Tensor
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
     winograd_transform_weights(g, L.W.data(), s->W.data(), int(o0), int(o1));
   });
-  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-    winograd_input_transform(g, n, x.data(), V, int(n0), int(n1));
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int t) {
+    winograd_input_transform(ctx.workspace(t).winograd, g, n, x.data(), V, int(n0), int(n1));
   });
   ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
     winograd_forward_products(g, n, V, s->W.data(), M.data(), threads, int(i0), int(i1));
   });
-  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-    winograd_output_transform(g, n, M.data(), y->data(), int(n0), int(n1));
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int t) {
+    winograd_output_transform(ctx.workspace(t).winograd, g, n, M.data(), y->data(), int(n0), int(n1));
   });
   const Shape& ys = y->shape();
   add_bias(ctx, L, n, int64_t(ys[2]) * ys[3], y->data());
@@ -61,17 +61,17 @@ void conv2d_winograd_backward(ExecContext& ctx, const ConvParams& L, const Tenso
   if (dx) dV.resize({int(winograd_v_size(g, n))});
   dM.resize({int(winograd_m_size(g, n))});
   dU.resize({int(g.weights_size())});
-  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-    winograd_output_adjoint(g, n, dy.data(), dM.data(), int(n0), int(n1));
+  ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int t) {
+    winograd_output_adjoint(ctx.workspace(t).winograd, g, n, dy.data(), dM.data(), int(n0), int(n1));
   });
-  ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int) {
-    winograd_backward_products(g, n, s.V.data(), dM.data(), s.W.data(), dU.data(), dx ? dV.data() : nullptr,
+  ctx.pool->parallel_for(winograd_product_items(g, threads), [&](int64_t i0, int64_t i1, int t) {
+    winograd_backward_products(ctx.workspace(t).winograd, g, n, s.V.data(), dM.data(), s.W.data(), dU.data(), dx ? dV.data() : nullptr,
                                threads, int(i0), int(i1));
   });
   if (dx) {
     dx->resize(x.shape());
-    ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int) {
-      winograd_input_adjoint(g, n, dV.data(), dx->data(), int(n0), int(n1));
+    ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int t) {
+      winograd_input_adjoint(ctx.workspace(t).winograd, g, n, dV.data(), dx->data(), int(n0), int(n1));
     });
   }
   ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {

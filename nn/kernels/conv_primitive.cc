@@ -1,4 +1,4 @@
-// Convolution through oneDNN primitives (see conv_primitive.h). Per calling thread: a cache from
+// Convolution through oneDNN primitives (see conv_primitive.h). Per workspace: a cache from
 // shape to the three primitives, the reorders between our plain NCHW/OIHW tensors and the layouts
 // the primitives chose (format_tag::any), memory objects whose data handles are set per call, and
 // grow-only buffers for the blocked activations and the user-managed scratchpad. Execution goes
@@ -63,27 +63,34 @@ struct Entry {
   memory m_f_src, m_f_w, m_f_dst, m_d_dsrc, m_d_w, m_d_ddst, m_w_src, m_w_dw, m_w_ddst, m_scratch;
 };
 
-struct ThreadState {
+// The weight layouts of a layer geometry: those of its primitives at kCanonicalBatch, and whether
+// they are the Winograd ones (see canonical_weights).
+struct Canonical {
+  memory::desc fw, dw;
+  bool winograd = false;
+};
+
+}  // namespace
+
+struct ConvPrimitiveWorkspace::State {
   dnnl::engine engine{dnnl::engine::kind::cpu, 0};
   dnnl::stream stream{engine};
   std::map<Key, std::unique_ptr<Entry>> cache;
+  std::map<Key, Canonical> canon;  // by the shape at kCanonicalBatch
   AlignedBytes act_a, act_b, act_c, dw, scratchpad;
-  ThreadState() { omp_set_num_threads(1); }  // our pool splits the batch; one OpenMP thread each
 };
 
-ThreadState& state() {
-  static thread_local ThreadState s;
-  return s;
-}
+namespace {
+
+using ThreadState = ConvPrimitiveWorkspace::State;
 
 // The calling thread's OpenMP team size for one call: oneDNN primitives must run with the thread
 // count they were created with, so creation and execution both happen inside this scope; back
-// to one thread (the batch-split default) after it.
+// to one thread (the batch-split default: our pool splits the batch, one OpenMP thread each)
+// after it.
 class OmpTeam {
  public:
-  explicit OmpTeam(int threads) : threads_(threads) {
-    if (threads_ > 1) omp_set_num_threads(threads_);
-  }
+  explicit OmpTeam(int threads) : threads_(threads) { omp_set_num_threads(threads_); }
   ~OmpTeam() {
     if (threads_ > 1) omp_set_num_threads(1);
   }
@@ -206,15 +213,10 @@ bool winograd_eligible(const ConvPrimitiveShape& s) {
 // The weight layouts of a layer geometry: those of its primitives at kCanonicalBatch, and whether
 // they are the Winograd ones (asked for and available; their backward-data weight layout differs
 // from the direct one's, so the choice is made once per geometry, here).
-struct Canonical {
-  memory::desc fw, dw;
-  bool winograd = false;
-};
-
 bool canonical_weights(ThreadState& st, ConvPrimitiveShape s, Canonical* out) {
   s.n = kCanonicalBatch;
   s.omp_threads = 1;  // layouts do not depend on the team
-  static thread_local std::map<Key, Canonical> canon;
+  std::map<Key, Canonical>& canon = st.canon;
   auto it = canon.find(key_of(s));
   if (it == canon.end()) {
     Canonical c;  // zero descs: unsupported
@@ -300,15 +302,36 @@ bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s) {
   return avx512 || s.bf16 || s.kernel != 3 || s.stride != 2;
 }
 
-bool conv_primitive_supported(const ConvPrimitiveShape& s) {
-  OmpTeam team(s.omp_threads);
-  return entry(state(), s).ok;
+ConvPrimitiveWorkspace::ConvPrimitiveWorkspace() = default;
+ConvPrimitiveWorkspace::~ConvPrimitiveWorkspace() = default;
+
+ConvPrimitiveWorkspace::State& ConvPrimitiveWorkspace::state() {
+  if (!state_) state_ = std::make_unique<State>();
+  return *state_;
 }
 
-bool conv_primitive_is_winograd(const ConvPrimitiveShape& s) {
+bool conv_primitive_supported(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s) {
   OmpTeam team(s.omp_threads);
-  Entry& e = entry(state(), s);
+  return entry(ws.state(), s).ok;
+}
+
+bool conv_primitive_is_winograd(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s) {
+  OmpTeam team(s.omp_threads);
+  Entry& e = entry(ws.state(), s);
   return e.ok && e.winograd;
+}
+
+bool conv_primitive_supported(const ConvPrimitiveShape& s) {
+  ConvPrimitiveWorkspace ws;
+  return conv_primitive_supported(ws, s);
+}
+bool conv_primitive_usable(ConvPrimitiveShape s, int threads) {
+  ConvPrimitiveWorkspace ws;
+  return conv_primitive_usable(ws, s, threads);
+}
+bool conv_primitive_is_winograd(const ConvPrimitiveShape& s) {
+  ConvPrimitiveWorkspace ws;
+  return conv_primitive_is_winograd(ws, s);
 }
 
 bool conv_winograd_available() {
@@ -338,22 +361,23 @@ const char* onednn_cpu_isa() {
   }
 }
 
-bool conv_primitive_usable(ConvPrimitiveShape s, int threads) {
+bool conv_primitive_usable(ConvPrimitiveWorkspace& ws, ConvPrimitiveShape s, int threads) {
   if (!conv_primitive_wanted(s)) return false;
   const int64_t n = s.n, parts = n <= 1 ? 1 : threads;
   for (int64_t t = 0; t < parts; ++t) {
     s.n = int(n * (t + 1) / parts - n * t / parts);
-    if (s.n > 0 && !conv_primitive_supported(s)) return false;
+    if (s.n > 0 && !conv_primitive_supported(ws, s)) return false;
   }
   return true;
 }
 
-void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const float* W,
+void conv_primitive_prepare_weights(ConvPrimitiveWorkspace& ws, ConvPrimitiveShape s, int threads, const float* W,
                                     ConvPrimitiveWeights* w, bool backward_data) {
   // Any chunk's entry has the layer's weight layouts; the last chunk is never empty.
   const int64_t n = s.n, parts = n <= 1 ? 1 : threads;
   s.n = int(n - n * (parts - 1) / parts);
-  ThreadState& st = state();
+  OmpTeam team(s.omp_threads);
+  ThreadState& st = ws.state();
   Entry& e = entry(st, s);
   TT_CHECK(e.ok, "conv_primitive_prepare_weights on an unsupported shape");
   memory& sp = scratch(st, e);
@@ -372,9 +396,10 @@ void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const flo
   w->prepared = true;
 }
 
-void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const ConvPrimitiveWeights& w, float* y) {
+void conv_primitive_forward(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s, const float* x,
+                            const ConvPrimitiveWeights& w, float* y) {
   OmpTeam team(s.omp_threads);
-  ThreadState& st = state();
+  ThreadState& st = ws.state();
   Entry& e = entry(st, s);
   TT_CHECK(e.ok, "conv_primitive_forward on an unsupported shape");
   memory& sp = scratch(st, e);
@@ -387,10 +412,10 @@ void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const C
   reorder(st, e.f_dst_to_y, sp, dst, y);
 }
 
-void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const float* dy,
-                             const ConvPrimitiveWeights& w, float* dW, float* dx) {
+void conv_primitive_backward(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s, const float* x,
+                             const float* dy, const ConvPrimitiveWeights& w, float* dW, float* dx) {
   OmpTeam team(s.omp_threads);
-  ThreadState& st = state();
+  ThreadState& st = ws.state();
   Entry& e = entry(st, s);
   TT_CHECK(e.ok, "conv_primitive_backward on an unsupported shape");
   memory& sp = scratch(st, e);

@@ -5,12 +5,15 @@
 // path in fp32 and more so in bf16 for the encoder/decoder shapes (>= 16 channels on both sides;
 // docs/performance.md); thin layers (1 input or output channel) stay on im2col + GEMM.
 //
-// Primitives, reorders and the blocked activation buffers are cached per calling thread and shape
-// (grow-only), so steady-state calls create nothing. Weights are reordered once per forward into
-// the layer's ConvPrimitiveWeights and reused by the backward.
+// Primitives, reorders and the blocked activation buffers are cached per shape in a
+// ConvPrimitiveWorkspace, one per calling thread, owned by the caller (ExecContext::workspace):
+// grow-only, so steady-state calls create nothing, and an inference engine warms it with one
+// forward at load. Weights are reordered once per forward into the layer's ConvPrimitiveWeights
+// and reused by the backward.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace transteleop {
@@ -57,6 +60,22 @@ struct ConvPrimitiveWeights {
   bool prepared = false;  // set by conv_primitive_prepare_weights (the layer took this path)
 };
 
+// One thread's oneDNN state: engine, stream, the primitives and reorders per shape, the blocked
+// activation buffers and the scratchpad. Made empty (no oneDNN call); filled at first use. Used by
+// one thread at a time.
+class ConvPrimitiveWorkspace {
+ public:
+  ConvPrimitiveWorkspace();
+  ~ConvPrimitiveWorkspace();
+  ConvPrimitiveWorkspace(const ConvPrimitiveWorkspace&) = delete;
+  ConvPrimitiveWorkspace& operator=(const ConvPrimitiveWorkspace&) = delete;
+  struct State;
+  State& state();
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
 // Whether the primitives take this layer at all (both sides >= 16 channels, the blocking unit).
 bool conv_primitive_wanted(const ConvPrimitiveShape& s);
 // Whether a layer whose forward runs on the primitives should run its backward passes on them
@@ -66,14 +85,20 @@ bool conv_primitive_wanted(const ConvPrimitiveShape& s);
 // step's eight such layers (bench/conv.cc; figures in docs/performance.md). Their forward stays on
 // the primitives, faster or equal there. On AVX-512 the primitives are faster in all three passes.
 bool conv_primitive_backward_preferred(const ConvPrimitiveShape& s);
-// Whether oneDNN provides all three primitives for this shape (creates and caches them).
-bool conv_primitive_supported(const ConvPrimitiveShape& s);
+// Whether oneDNN provides all three primitives for this shape (creates and caches them in ws).
+bool conv_primitive_supported(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s);
 
 // Whether the primitives take the whole batch s.n split over `threads` the way
 // ThreadPool::parallel_for splits it (wanted, and supported for every chunk size).
-bool conv_primitive_usable(ConvPrimitiveShape s, int threads);
+bool conv_primitive_usable(ConvPrimitiveWorkspace& ws, ConvPrimitiveShape s, int threads);
 
 // Whether shape s runs on the Winograd kernels (asked for, and oneDNN has them for it).
+bool conv_primitive_is_winograd(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s);
+
+// The same three questions asked once (tests, benchmarks): each call builds the primitives in a
+// workspace of its own.
+bool conv_primitive_supported(const ConvPrimitiveShape& s);
+bool conv_primitive_usable(ConvPrimitiveShape s, int threads);
 bool conv_primitive_is_winograd(const ConvPrimitiveShape& s);
 // Whether oneDNN has Winograd kernels on this CPU at all (oneDNN 2.6: AVX-512 only; on AVX2 CPUs
 // every conv takes the direct kernels, and asking for Winograd changes nothing).
@@ -85,16 +110,16 @@ const char* onednn_cpu_isa();
 // over `threads` (the weight layouts are fixed per layer geometry). Requires conv_primitive_usable.
 // Without `backward_data` only the forward's copy is made (the backward will not run on the
 // primitives).
-void conv_primitive_prepare_weights(ConvPrimitiveShape s, int threads, const float* W,
+void conv_primitive_prepare_weights(ConvPrimitiveWorkspace& ws, ConvPrimitiveShape s, int threads, const float* W,
                                     ConvPrimitiveWeights* w, bool backward_data = true);
 
-// y = conv(x) (no bias).
-void conv_primitive_forward(const ConvPrimitiveShape& s, const float* x, const ConvPrimitiveWeights& w,
-                            float* y);
+// y = conv(x) (no bias). ws: the calling thread's.
+void conv_primitive_forward(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s, const float* x,
+                            const ConvPrimitiveWeights& w, float* y);
 // dW = the weight gradient of this chunk in the plain layout of W (overwritten, not added), and,
 // unless dx is null, dx = conv^T(dy), the gradient with respect to x (overwritten). dy is
 // reordered once for both when the two primitives take the same layout.
-void conv_primitive_backward(const ConvPrimitiveShape& s, const float* x, const float* dy,
-                             const ConvPrimitiveWeights& w, float* dW, float* dx);
+void conv_primitive_backward(ConvPrimitiveWorkspace& ws, const ConvPrimitiveShape& s, const float* x,
+                             const float* dy, const ConvPrimitiveWeights& w, float* dW, float* dx);
 
 }  // namespace transteleop

@@ -4,12 +4,12 @@
 
 namespace transteleop {
 
-bool whole_batch_call(const ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w) {
+bool whole_batch_call(ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w) {
   const int threads = ctx.pool->num_threads();
   if (threads <= 1 || !s.winograd || s.n < 2 * threads) return false;
   *w = s;
   w->omp_threads = threads;
-  return conv_primitive_is_winograd(*w);
+  return conv_primitive_is_winograd(ctx.workspace(0).conv_primitives, *w);
 }
 
 bool backward_on_primitives(const ExecContext& ctx, const ConvPrimitiveShape& s) {
@@ -50,16 +50,17 @@ void conv_primitive_layer_forward(ExecContext& ctx, const ConvParams& L, const C
                                   const Tensor& x, Tensor* y, ConvPrimitiveWeights* w) {
   const Shape xs = x.shape(), ys = y->shape();
   const int64_t x_img = int64_t(xs[1]) * xs[2] * xs[3], hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
-  conv_primitive_prepare_weights(s, ctx.pool->num_threads(), L.W.data(), w, backward_on_primitives(ctx, s));
+  conv_primitive_prepare_weights(ctx.workspace(0).conv_primitives, s, ctx.pool->num_threads(), L.W.data(), w,
+                                 backward_on_primitives(ctx, s));
   ConvPrimitiveShape whole;
   if (whole_batch_call(ctx, s, &whole)) {
-    conv_primitive_forward(whole, x.data(), *w, y->data());
+    conv_primitive_forward(ctx.workspace(0).conv_primitives, whole, x.data(), *w, y->data());
     return add_bias(ctx, L, xs[0], hw, y->data());
   }
-  ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int) {
+  ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int t) {
     ConvPrimitiveShape sc = s;
     sc.n = int(n1 - n0);
-    conv_primitive_forward(sc, x.data() + n0 * x_img, *w, y->data() + n0 * y_img);
+    conv_primitive_forward(ctx.workspace(t).conv_primitives, sc, x.data() + n0 * x_img, *w, y->data() + n0 * y_img);
     if (L.has_bias)
       for (int64_t n = n0; n < n1; ++n)
         for (int o = 0; o < L.out_channels; ++o) {
@@ -79,7 +80,8 @@ void conv_primitive_layer_backward(ExecContext& ctx, const ConvParams& L, const 
   ConvPrimitiveShape whole;
   if (whole_batch_call(ctx, s, &whole)) {
     reduce.beta_for(0);  // part 0 holds the whole gradient
-    conv_primitive_backward(whole, x.data(), dy.data(), w, reduce.weight_part(0), dx ? dx->data() : nullptr);
+    conv_primitive_backward(ctx.workspace(0).conv_primitives, whole, x.data(), dy.data(), w, reduce.weight_part(0),
+                            dx ? dx->data() : nullptr);
     if (float* db = reduce.bias_part(0))
       for (int64_t n = 0; n < xs[0]; ++n)
         for (int o = 0; o < L.out_channels; ++o)
@@ -91,7 +93,7 @@ void conv_primitive_layer_backward(ExecContext& ctx, const ConvParams& L, const 
     sc.n = int(n1 - n0);
     const float* dyc = dy.data() + n0 * y_img;
     reduce.beta_for(t);  // the part is overwritten (written once per thread)
-    conv_primitive_backward(sc, x.data() + n0 * x_img, dyc, w, reduce.weight_part(t),
+    conv_primitive_backward(ctx.workspace(t).conv_primitives, sc, x.data() + n0 * x_img, dyc, w, reduce.weight_part(t),
                             dx ? dx->data() + n0 * x_img : nullptr);
     if (float* db_t = reduce.bias_part(t))
       for (int64_t n = 0; n < n1 - n0; ++n)

@@ -21,7 +21,7 @@ namespace transteleop {
 // threads sleep meanwhile. The direct kernels are slower this way over the whole compact step
 // (docs/performance.md), so they keep the batch split. Returns the whole-batch shape in *w when
 // this applies.
-bool whole_batch_call(const ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w);
+bool whole_batch_call(ExecContext& ctx, const ConvPrimitiveShape& s, ConvPrimitiveShape* w);
 
 // Whether a primitive layer's backward runs on the primitives (see ExecContext::conv_backward).
 bool backward_on_primitives(const ExecContext& ctx, const ConvPrimitiveShape& s);

@@ -43,7 +43,7 @@ void conv_transpose2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const 
       }
       GemmArgs a;
       a.trans_a = true, a.m = R, a.n = cols, a.k = Cin, a.lda = R, a.ldb = cols, a.ldc = cols;
-      gemm(true, ctx.bf16, a, L.W.data(), xp, col.data(), w16);
+      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), xp, col.data(), w16);
       for (int k = 0; k < g; ++k) {
         float* yn = y->data() + (n + k) * y_img;
         std::fill(yn, yn + y_img, 0.f);  // zeroed by the thread that owns the image
@@ -90,12 +90,12 @@ void conv_transpose2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const
       GemmArgs a;
       a.trans_b = true, a.m = Cin, a.n = R, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = R;
       a.beta = reduce.beta_for(t);
-      gemm(true, ctx.bf16, a, buf.data(), col.data(), dW_t);
+      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, buf.data(), col.data(), dW_t);
       if (dx) {
         // dx (Cin, cols) = W (Cin, R) * col (R, cols)
         GemmArgs d;
         d.m = Cin, d.n = cols, d.k = R, d.lda = R, d.ldb = cols, d.ldc = cols;
-        gemm(true, ctx.bf16, d, L.W.data(), col.data(), buf.data(), w16);
+        gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, d, L.W.data(), col.data(), buf.data(), w16);
         scatter_images(buf.data(), int(n), g, Cin, hw, dx->data());
       }
     }

@@ -26,21 +26,12 @@ void gemm_reference(const GemmArgs& g, const T* a, const T* b, T* c) {
 template void gemm_reference<float>(const GemmArgs&, const float*, const float*, float*);
 template void gemm_reference<double>(const GemmArgs&, const double*, const double*, double*);
 
-namespace {
-// oneDNN parallelises each call with OpenMP; our own pool already splits the work, so each
-// calling thread asks OpenMP for one thread (the setting is per calling thread).
-void single_threaded_omp() {
-  static thread_local bool done = [] {
-    omp_set_num_threads(1);
-    return true;
-  }();
-  (void)done;
-}
-}  // namespace
-
 void gemm_fast(const GemmArgs& g, const float* a, const float* b, float* c) {
   if (g.m == 0 || g.n == 0) return;
-  single_threaded_omp();
+  // oneDNN parallelises each call with OpenMP; our own pool already splits the work, so the
+  // calling thread asks OpenMP for one thread (a per-thread setting, a store; set on every call
+  // rather than remembered per thread).
+  omp_set_num_threads(1);
   const dnnl_status_t st =
       dnnl_sgemm(g.trans_a ? 'T' : 'N', g.trans_b ? 'T' : 'N', g.m, g.n, g.k, g.alpha, a, g.lda,
                  b, g.ldb, g.beta, c, g.ldc);

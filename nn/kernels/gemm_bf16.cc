@@ -5,8 +5,8 @@
 // numerics as the bf16 kernels up to summation order, and slower than plain fp32. The operands
 // keep their storage layout: a transposed operand is described to oneDNN by its strides, so
 // conversion is a contiguous pass and pre-converted operands (Bf16Operands) are used as they are.
-// Primitives are cached per calling thread and shape, conversion buffers grow only, so
-// steady-state calls do not allocate.
+// Primitives are cached per shape in the caller's GemmBf16Workspace, conversion buffers grow only,
+// so steady-state calls do not allocate.
 #include <cstring>
 #include <map>
 #include <tuple>
@@ -45,19 +45,25 @@ struct Entry {
 // (m, n, k, lda, ldb, ldc, trans_a, trans_b, accumulate); lda/ldb are those of the bf16 arrays.
 using Key = std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, int64_t, bool, bool, bool>;
 
-struct ThreadState {
+}  // namespace
+
+struct GemmBf16Workspace::State {
   dnnl::engine engine{dnnl::engine::kind::cpu, 0};
   dnnl::stream stream{engine};
   std::map<Key, Entry> cache;
   std::vector<uint16_t> a, b;
   std::vector<float> wide_a, wide_b;  // the emulated path's fp32 copies of the bf16 operands
-  ThreadState() { omp_set_num_threads(1); }
 };
 
-ThreadState& state() {
-  static thread_local ThreadState s;
-  return s;
+GemmBf16Workspace::GemmBf16Workspace() = default;
+GemmBf16Workspace::~GemmBf16Workspace() = default;
+
+GemmBf16Workspace::State& GemmBf16Workspace::state() {
+  if (!state_) state_ = std::make_unique<State>();
+  return *state_;
 }
+
+namespace {
 
 // Strides of op(X) (rows, cols) stored with row stride ld, transposed or not.
 dnnl::memory::dims strides(bool trans, int64_t ld) {
@@ -119,9 +125,16 @@ void convert_to_bf16(const float* x, int64_t n, uint16_t* out) {
 }
 
 void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c, Bf16Operands pre) {
+  GemmBf16Workspace ws;
+  gemm_bf16(ws, g, a, b, c, pre);
+}
+
+void gemm_bf16(GemmBf16Workspace& ws, const GemmArgs& g, const float* a, const float* b, float* c,
+               Bf16Operands pre) {
   if (g.m == 0 || g.n == 0) return;
   TT_CHECK(g.alpha == 1.f && (g.beta == 0.f || g.beta == 1.f), "gemm_bf16 supports alpha 1, beta 0/1");
-  ThreadState& s = state();
+  omp_set_num_threads(1);  // the primitives run on the calling thread alone (see gemm_fast)
+  GemmBf16Workspace::State& s = ws.state();
   // Stored shapes: A is (m, k), or (k, m) when transposed; B is (k, n), or (n, k).
   const int64_t a_rows = g.trans_a ? g.k : g.m, a_cols = g.trans_a ? g.m : g.k;
   const int64_t b_rows = g.trans_b ? g.n : g.k, b_cols = g.trans_b ? g.k : g.n;
@@ -144,7 +157,7 @@ void gemm_bf16(const GemmArgs& g, const float* a, const float* b, float* c, Bf16
   auto it = s.cache.find(key);
   if (it == s.cache.end()) it = s.cache.emplace(key, make_entry(s.engine, g, lda, ldb, accumulate)).first;
   Entry& e = it->second;
-  if (e.emulated) {
+  if (e.emulated || ws.emulation_forced()) {
     // The same layouts and leading dimensions in fp32; the widened values are exactly the bf16
     // ones, so the fp32 products and sums are those of a bf16 kernel with fp32 accumulation.
     if (int64_t(s.wide_a.size()) < a_rows * lda) s.wide_a.resize(a_rows * lda);

@@ -221,17 +221,6 @@ void transpose(const float* a, int64_t rows, int64_t cols, int64_t lda, float* b
     }
 }
 
-struct Buffers {
-  std::vector<float> xt;    // this thread's images of x (or dx) channels-last, (n, H, W, C)
-  std::vector<float> yt;    // of y (or dy), (n, OH, OW, O)
-  std::vector<float> mt;    // one coordinate's dM transposed (O, T)
-  std::vector<float> zero;  // a row of zeros (padding), and a row that absorbs dropped outputs
-  std::vector<float> sink;
-};
-Buffers& buffers() {
-  static thread_local Buffers b;
-  return b;
-}
 float* grown(std::vector<float>* v, int64_t n) {
   if (int64_t(v->size()) < n) v->resize(n);
   return v->data();
@@ -288,11 +277,10 @@ void coordinate_rows(P* base, int64_t plane, int64_t t, int width, P** rows) {
 }
 
 template <int m>
-void input_transform(const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1) {
+void input_transform(WinogradWorkspace& buf, const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int C = g.channels;
   const int64_t hw = int64_t(g.height) * g.width;
-  Buffers& buf = buffers();
   float* xt = grown(&buf.xt, (n1 - n0) * hw * C);
   const float* zero = grown(&buf.zero, C);  // (only ever zero: grown() value-initialises)
   to_channels_last(x + n0 * C * hw, n1 - n0, C, hw, xt);
@@ -307,11 +295,10 @@ void input_transform(const WinogradGeometry& g, int n, const float* x, float* V,
 
 // The padding's share goes to the sink.
 template <int m>
-void input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1) {
+void input_adjoint(WinogradWorkspace& buf, const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int C = g.channels;
   const int64_t hw = int64_t(g.height) * g.width;
-  Buffers& buf = buffers();
   float* dxt = grown(&buf.xt, (n1 - n0) * hw * C);
   float* sink = grown(&buf.sink, C);
   std::fill(dxt, dxt + (n1 - n0) * hw * C, 0.f);
@@ -327,11 +314,10 @@ void input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx,
 
 // Outputs past the map go to the sink.
 template <int m>
-void output_transform(const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1) {
+void output_transform(WinogradWorkspace& buf, const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int O = g.out_channels;
   const int64_t ohw = int64_t(g.out_height()) * g.out_width();
-  Buffers& buf = buffers();
   float* yt = grown(&buf.yt, (n1 - n0) * ohw * O);
   float* sink = grown(&buf.sink, O);
   for_each_tile(g, n0, n1, [&](int img, int ty, int tx, int64_t t) {
@@ -346,11 +332,10 @@ void output_transform(const WinogradGeometry& g, int n, const float* M, float* y
 
 // dY is zero past the map.
 template <int m>
-void output_adjoint(const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1) {
+void output_adjoint(WinogradWorkspace& buf, const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1) {
   constexpr int kA = m + 2, kP = kA * kA;
   const int O = g.out_channels;
   const int64_t ohw = int64_t(g.out_height()) * g.out_width();
-  Buffers& buf = buffers();
   float* dyt = grown(&buf.yt, (n1 - n0) * ohw * O);
   const float* zero = grown(&buf.zero, O);
   to_channels_last(dy + n0 * O * ohw, n1 - n0, O, ohw, dyt);
@@ -465,17 +450,17 @@ void winograd_transform_weights(const WinogradGeometry& g, const float* W, float
 void winograd_weight_grad(const WinogradGeometry& g, const float* dU, float* dW, int o0, int o1) {
   TT_WINOGRAD_DISPATCH(weight_grad, g, dU, dW, o0, o1);
 }
-void winograd_input_transform(const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1) {
-  TT_WINOGRAD_DISPATCH(input_transform, g, n, x, V, n0, n1);
+void winograd_input_transform(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1) {
+  TT_WINOGRAD_DISPATCH(input_transform, ws, g, n, x, V, n0, n1);
 }
-void winograd_output_transform(const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1) {
-  TT_WINOGRAD_DISPATCH(output_transform, g, n, M, y, n0, n1);
+void winograd_output_transform(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1) {
+  TT_WINOGRAD_DISPATCH(output_transform, ws, g, n, M, y, n0, n1);
 }
-void winograd_output_adjoint(const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1) {
-  TT_WINOGRAD_DISPATCH(output_adjoint, g, n, dy, dM, n0, n1);
+void winograd_output_adjoint(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1) {
+  TT_WINOGRAD_DISPATCH(output_adjoint, ws, g, n, dy, dM, n0, n1);
 }
-void winograd_input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1) {
-  TT_WINOGRAD_DISPATCH(input_adjoint, g, n, dV, dx, n0, n1);
+void winograd_input_adjoint(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1) {
+  TT_WINOGRAD_DISPATCH(input_adjoint, ws, g, n, dV, dx, n0, n1);
 }
 
 int winograd_product_items(const WinogradGeometry& g, int threads) { return g.points() * column_blocks(g, threads); }
@@ -493,11 +478,11 @@ void winograd_forward_products(const WinogradGeometry& g, int n, const float* V,
   }
 }
 
-void winograd_backward_products(const WinogradGeometry& g, int n, const float* V, const float* dM, const float* U,
-                                float* dU, float* dV, int threads, int i0, int i1) {
+void winograd_backward_products(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* V,
+                                const float* dM, const float* U, float* dU, float* dV, int threads, int i0, int i1) {
   const int C = g.channels, O = g.out_channels, S = column_blocks(g, threads);
   const int64_t T = n * g.tiles();
-  float* dMT = grown(&buffers().mt, T * O);
+  float* dMT = grown(&ws.mt, T * O);
   int transposed = -1;  // the coordinate dMT holds (within this call)
   for (int item = i0; item < i1; ++item) {
     const int xi = item / S, j = item % S;

@@ -16,11 +16,13 @@
 // One pass runs as phases split over the pool by the caller, so that the products see the whole
 // batch (T rows) and no thread keeps its own dU: the transforms split over images, the products
 // over (coordinate, column block) items, the weight transforms over output channels. The
-// full-batch arrays V (P, T, C), M (P, T, O) and dU (P, O, C) are the caller's; per-thread grow-only
-// buffers hold the rest, so steady-state calls do not allocate.
+// full-batch arrays V (P, T, C), M (P, T, O) and dU (P, O, C) are the caller's; a WinogradWorkspace
+// per calling thread (also the caller's: ExecContext::workspace) holds the rest, grow-only, so
+// steady-state calls do not allocate.
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 namespace transteleop {
 
@@ -45,6 +47,15 @@ struct WinogradGeometry {
   int64_t weights_size() const { return points() * u_plane(); }  // U, dU
 };
 
+// One thread's buffers for the transforms and the backward products (grow-only).
+struct WinogradWorkspace {
+  std::vector<float> xt;    // this thread's images of x (or dx) channels-last, (n, H, W, C)
+  std::vector<float> yt;    // of y (or dy), (n, OH, OW, O)
+  std::vector<float> mt;    // one coordinate's dM transposed (O, T)
+  std::vector<float> zero;  // a row of zeros (padding), and a row that absorbs dropped outputs
+  std::vector<float> sink;
+};
+
 // The tile size with the fewer products for an out_h x out_w map (ties go to m = 2, which
 // rounds less): 3 for 6x6 (100 against 144), 2 for 4x4 (64 against 100).
 int winograd_tile_for(int out_h, int out_w);
@@ -60,15 +71,20 @@ void winograd_transform_weights(const WinogradGeometry& g, const float* W, float
 // dW (O, C, 3, 3) += G^T dU G, output channels [o0, o1).
 void winograd_weight_grad(const WinogradGeometry& g, const float* dU, float* dW, int o0, int o1);
 
-// The transforms, images [n0, n1) of a batch of n; x, y, dx, dy are the whole batch (NCHW).
+// The transforms, images [n0, n1) of a batch of n; x, y, dx, dy are the whole batch (NCHW); ws is
+// the calling thread's.
 // V = the input tiles of x, transformed.
-void winograd_input_transform(const WinogradGeometry& g, int n, const float* x, float* V, int n0, int n1);
+void winograd_input_transform(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* x, float* V,
+                              int n0, int n1);
 // y (overwritten) = the output tiles of M, transformed back.
-void winograd_output_transform(const WinogradGeometry& g, int n, const float* M, float* y, int n0, int n1);
+void winograd_output_transform(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* M, float* y,
+                               int n0, int n1);
 // dM = the output adjoint of dy.
-void winograd_output_adjoint(const WinogradGeometry& g, int n, const float* dy, float* dM, int n0, int n1);
+void winograd_output_adjoint(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* dy, float* dM,
+                             int n0, int n1);
 // dx (overwritten) = the input adjoint of dV.
-void winograd_input_adjoint(const WinogradGeometry& g, int n, const float* dV, float* dx, int n0, int n1);
+void winograd_input_adjoint(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* dV, float* dx,
+                            int n0, int n1);
 
 // The products are split into items (coordinate xi, column block): a coordinate's columns (O in
 // the forward, C in the backward) split into enough blocks that the items divide evenly among
@@ -79,7 +95,7 @@ void winograd_forward_products(const WinogradGeometry& g, int n, const float* V,
                                int threads, int i0, int i1);
 // dU_xi = dM_xi^T V_xi and, unless dV is null, dV_xi = dM_xi U_xi (both overwritten), for items
 // [i0, i1). dV has V's layout.
-void winograd_backward_products(const WinogradGeometry& g, int n, const float* V, const float* dM, const float* U,
-                                float* dU, float* dV, int threads, int i0, int i1);
+void winograd_backward_products(WinogradWorkspace& ws, const WinogradGeometry& g, int n, const float* V,
+                                const float* dM, const float* U, float* dU, float* dV, int threads, int i0, int i1);
 
 }  // namespace transteleop

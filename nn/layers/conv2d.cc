@@ -53,9 +53,9 @@ bool use_our_winograd(const ExecContext& ctx, const Conv2d& L) {
 }
 
 // The fast backend of a float forward of x (N, Cin, H, W) into y (sized).
-ConvBackend choose_backend(const ExecContext& ctx, const Conv2d& L, const Shape& xs, const Shape& ys) {
+ConvBackend choose_backend(ExecContext& ctx, const Conv2d& L, const Shape& xs, const Shape& ys) {
   if (use_our_winograd(ctx, L)) return ConvBackend::kWinograd;
-  if (conv_primitive_usable(primitive_shape(L, xs, ys, ctx), ctx.pool->num_threads()))
+  if (conv_primitive_usable(ctx.workspace(0).conv_primitives, primitive_shape(L, xs, ys, ctx), ctx.pool->num_threads()))
     return ConvBackend::kPrimitives;
   if (conv2d_direct_preferred(L.args())) return ConvBackend::kDirect;
   return ConvBackend::kGemm;

@@ -62,7 +62,7 @@ void ConvTranspose2dT<T>::forward(ExecContext& ctx, const TensorT<T>& x, TensorT
   if constexpr (std::is_same_v<T, float>) {
     if (ctx.fast) {
       const ConvPrimitiveShape s = primitive_shape(*this, x.shape(), y->shape(), ctx.bf16);
-      if (conv_primitive_usable(s, ctx.pool->num_threads())) {
+      if (conv_primitive_usable(ctx.workspace(0).conv_primitives, s, ctx.pool->num_threads())) {
         c->backend = ConvBackend::kPrimitives;
         return conv_primitive_layer_forward(ctx, args(), s, x, y, &backend_state<ConvPrimitiveWeights>(&c->state));
       }
