@@ -72,7 +72,7 @@ TEST(Conv2dTest, PrimitivePathMatchesReference) {
     ps.n = n, ps.in_channels = cin, ps.in_h = h, ps.in_w = w;
     ps.out_channels = cout, ps.out_h = ys[2], ps.out_w = ys[3], ps.kernel = k, ps.stride = s,
     ps.pad = p;
-    used += testing::check_primitive_paths(lc, cache.W_prim, ps, &pool, &rng,
+    used += testing::check_primitive_paths(lc, cache.backend, ps, &pool, &rng,
                                            "trial " + std::to_string(trial));
   }
   EXPECT_GE(used, 8) << "most trials must take the primitive path";

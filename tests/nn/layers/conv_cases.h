@@ -26,10 +26,10 @@ LayerCase<T> conv_case(const std::string& kind, Layer<T>& L, const Shape& x_shap
 // Runs lc in the reference loops, the fast path, bf16, and the fast path with its backward forced
 // onto the primitives and onto im2col (either may be this CPU's default behind a primitive
 // forward): fp32 within 1e-5 of the reference, bf16 within 2e-2, and bf16 really used. Each
-// path takes the primitives (W_prim, in the case's cache, says whether the last forward did) iff
+// path takes the primitives (backend, in the case's cache, says which the last forward took) iff
 // conv_primitive_usable says so for the shape ps; CPUs below AVX-512 have no bf16 primitives,
 // so the bf16 path then takes im2col + GEMM. Returns whether ps is usable.
-inline bool check_primitive_paths(LayerCase<float>& lc, const ConvPrimitiveWeights& W_prim,
+inline bool check_primitive_paths(LayerCase<float>& lc, const ConvBackend& backend,
                                   const ConvPrimitiveShape& ps, ThreadPool* pool, Rng* rng,
                                   const std::string& what) {
   ExecContext ref(pool), fast(pool), bf16(pool), back_prim(pool), back_gemm(pool);
@@ -44,9 +44,9 @@ inline bool check_primitive_paths(LayerCase<float>& lc, const ConvPrimitiveWeigh
   ps16.bf16 = true;
   const bool usable16 = conv_primitive_usable(ps16, pool->num_threads());
   EXPECT_EQ(usable16, usable && bf16_kernels_native()) << what;
-  auto took_primitives = [&W_prim, &what](bool expected) {
-    return [&W_prim, &what, expected] {
-      EXPECT_EQ(W_prim.prepared, expected)
+  auto took_primitives = [&backend, &what](bool expected) {
+    return [&backend, &what, expected] {
+      EXPECT_EQ(backend == ConvBackend::kPrimitives, expected)
           << "the layer takes the primitive path iff usable, " << what;
     };
   };

@@ -96,7 +96,7 @@ TEST(ConvTranspose2dTest, PrimitivePathMatchesReference) {
     ps.n = dc.n, ps.in_channels = dc.cin, ps.in_h = dc.h, ps.in_w = dc.w;
     ps.out_channels = dc.cout, ps.out_h = ys[2], ps.out_w = ys[3];
     ps.kernel = dc.k, ps.stride = dc.s, ps.pad = dc.p;
-    used += testing::check_primitive_paths(lc, cache.W_prim, ps, &pool, &rng,
+    used += testing::check_primitive_paths(lc, cache.backend, ps, &pool, &rng,
                                            "trial " + std::to_string(trial));
   }
   EXPECT_GE(compared, 8);
