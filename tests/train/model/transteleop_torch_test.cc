@@ -12,12 +12,9 @@
 // result is (within 2x, or 1e-4 where that is larger); a wrong backward is off by O(1). The
 // forward (outputs, loss) is well conditioned and must match PyTorch fp32 directly to 2e-4.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
 #include <map>
 
 #include "nn/net/transteleop_net.h"
@@ -27,36 +24,19 @@
 namespace transteleop {
 namespace {
 
-constexpr const char* kPython = "/usr/bin/python3";  // Debian's, where python3-torch installs
-
-bool have_torch() {
-  return std::system((std::string(kPython) + " -c 'import torch' > /dev/null 2>&1").c_str()) == 0;
-}
+using testing::have_torch;
+using testing::kPython;
+using testing::rel_error;
 
 std::map<std::string, Tensor> torch_dump(const std::string& flags) {
-  const std::string script = std::string(TT_SOURCE_DIR) + "/tests/train/torch_reference.py";
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("tt_train_torch_" + std::to_string(getpid()) + ".bin")).string();
-  const std::string cmd = std::string(kPython) + " " + script + " dump " + path +
-                          " --variant compact --batch 2 --seed 0 " + flags + " > /dev/null";
-  if (std::system(cmd.c_str()) != 0) throw Error(str("failed: ", cmd));
-  auto t = testing::read_tensor_file(path);
-  std::filesystem::remove(path);
-  return t;
-}
-
-double rel_error(const Tensor& ours, const Tensor& ref) {
-  TT_CHECK(ours.size() == ref.size(), "size mismatch");
-  double d = 0, n = 0;
-  for (int64_t i = 0; i < ref.size(); ++i) {
-    d += std::pow(double(ours[i]) - ref[i], 2);
-    n += double(ref[i]) * ref[i];
-  }
-  return std::sqrt(d / std::max(n, 1e-60));
+  const TempDir dir;
+  return testing::run_torch_script("torch_reference.py dump", dir, "dump.bin",
+                                   "--variant compact --batch 2 --seed 0 " + flags);
 }
 
 // Our outputs, loss, gradients and updated BN buffers under the names the dump uses.
-std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref, bool training, bool winograd) {
+std::map<std::string, Tensor> run_ours(const std::map<std::string, Tensor>& ref, bool training,
+                                       bool winograd) {
   TransteleopConfig cfg;
   cfg.dropout = 0;
   TransteleopNet net(cfg);
@@ -105,39 +85,17 @@ void compare_with_pytorch(bool training) {
   for (const bool winograd : {false, true}) {
     const auto ours = run_ours(ref32, training, winograd);
     const char* kernels = winograd ? "winograd" : "direct";
-    int grads = 0;
-    double worst_ratio = 0, worst_direct = 0;
-    std::string worst_name;
-    for (auto& [name, t] : ours) {
-      grads += name.rfind("grad:", 0) == 0;
-      const double e_ours = rel_error(t, ref64.at(name));
-      const double e_torch = rel_error(ref32.at(name), ref64.at(name));
-      if (e_torch > 0.5) {
-        // PyTorch's fp32 value is noise around an exact zero (a bias in front of a training-mode
-        // BatchNorm, whose gradient vanishes): ours must be noise of the same size.
-        double n_ours = 0, n_torch = 0;
-        for (int64_t i = 0; i < t.size(); ++i) {
-          n_ours += double(t[i]) * t[i];
-          n_torch += double(ref32.at(name)[i]) * ref32.at(name)[i];
-        }
-        EXPECT_LE(std::sqrt(n_ours), 10 * std::sqrt(n_torch) + 1e-12) << kernels << " " << name << " should vanish";
-        continue;
-      }
-      EXPECT_LE(e_ours, std::max(2 * e_torch, 1e-4))
-          << kernels << " " << name << ": ours vs float64 " << e_ours << ", PyTorch fp32 vs float64 " << e_torch;
-      worst_direct = std::max(worst_direct, rel_error(t, ref32.at(name)));
-      const double ratio = e_ours / std::max(e_torch, 1e-4);
-      if (ratio > worst_ratio) worst_ratio = ratio, worst_name = name;
-    }
-    EXPECT_EQ(grads, int(std::count_if(ref32.begin(), ref32.end(), [](auto& kv) {
-                return kv.first.rfind("grad:", 0) == 0;
-              })));
+    const auto c = testing::expect_as_close_as_pytorch(ours, ref32, ref64, kernels);
+    EXPECT_EQ(testing::count_prefixed(ours, "grad:"), testing::count_prefixed(ref32, "grad:"));
     // The forward is well conditioned: outputs and loss match PyTorch fp32 directly.
     for (const char* name : {"out_image", "out_joints", "loss"})
-      EXPECT_LT(rel_error(ours.at(name), ref32.at(name)), winograd ? 1e-3 : 2e-4) << kernels << " " << name;
-    std::printf("%s mode, %s kernels: %zu tensors; worst (ours vs f64) / max(torch f32 vs f64, 1e-4) = "
-                "%.3g (%s); worst ours vs torch f32 = %.3g\n",
-                training ? "train" : "eval", kernels, ours.size(), worst_ratio, worst_name.c_str(), worst_direct);
+      EXPECT_LT(rel_error(ours.at(name), ref32.at(name)), winograd ? 1e-3 : 2e-4)
+          << kernels << " " << name;
+    std::printf(
+        "%s mode, %s kernels: %zu tensors; worst (ours vs f64) / max(torch f32 vs f64, 1e-4) = "
+        "%.3g (%s); worst ours vs torch f32 = %.3g\n",
+        training ? "train" : "eval", kernels, ours.size(), c.worst_ratio, c.worst_name.c_str(),
+        c.worst_direct);
   }
 }
 
