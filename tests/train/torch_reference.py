@@ -151,10 +151,8 @@ class Transteleop(nn.Module):
         return self.dec.out(y), j
 
 
-def init_release(net, gen):
-    """docs/paper_facts.md 1: weights N(0, 0.02), biases 0, BN gamma N(1, 0.02). The STN's last FC
-    gets small random weights around the identity (not exactly identity: sampling exactly at
-    pixel centres would sit on the bilinear kink, where two implementations may pick sides)."""
+def init_normal(net, gen):
+    """docs/paper_facts.md 1: weights N(0, 0.02), biases 0, BN gamma N(1, 0.02)."""
     with torch.no_grad():
         for name, p in net.named_parameters():
             if name.endswith("bias"):
@@ -163,6 +161,14 @@ def init_release(net, gen):
                 p.copy_(torch.randn(p.shape, generator=gen) * 0.02 + 1)
             else:
                 p.copy_(torch.randn(p.shape, generator=gen) * 0.02)
+
+
+def init_release(net, gen):
+    """init_normal; the STN's last FC gets small random weights around the identity (not exactly
+    identity: sampling exactly at pixel centres would sit on the bilinear kink, where two
+    implementations may pick sides)."""
+    init_normal(net, gen)
+    with torch.no_grad():
         net.stn.fc3.fc.bias.copy_(torch.tensor([1.0, 0, 0, 0, 1.0, 0]))
 
 

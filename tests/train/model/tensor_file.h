@@ -85,9 +85,9 @@ inline double rel_error(const Tensor& ours, const Tensor& ref) {
 }
 
 // Holds each of our tensors to PyTorch's float64 result as closely as PyTorch's own fp32 result
-// is (within 2x, or 1e-4 where that is larger): the fp32 noise of a training step varies from
-// tensor to tensor (BatchNorm's cancellations at batch 2, the long random-sign sums of a
-// backward), while a wrong forward or backward is off by O(1). A tensor whose PyTorch fp32 value
+// is (within `factor` times, or 1e-4 where that is larger): the fp32 noise of a training step
+// varies from tensor to tensor (BatchNorm's cancellations at batch 2, the long random-sign sums of
+// a backward), while a wrong forward or backward is off by O(1). A tensor whose PyTorch fp32 value
 // is noise around an exact zero (off by more than half its norm: a bias in front of a
 // training-mode BatchNorm, whose gradient vanishes) must be noise of the same size. `label`
 // prefixes the failure messages.
@@ -101,7 +101,7 @@ struct PyTorchComparison {
 inline PyTorchComparison expect_as_close_as_pytorch(const std::map<std::string, Tensor>& ours,
                                                     const std::map<std::string, Tensor>& ref32,
                                                     const std::map<std::string, Tensor>& ref64,
-                                                    const std::string& label) {
+                                                    const std::string& label, double factor = 2) {
   PyTorchComparison c;
   for (auto& [name, t] : ours) {
     ++c.tensors;
@@ -117,7 +117,7 @@ inline PyTorchComparison expect_as_close_as_pytorch(const std::map<std::string, 
           << label << " " << name << " should vanish";
       continue;
     }
-    EXPECT_LE(e_ours, std::max(2 * e_torch, 1e-4))
+    EXPECT_LE(e_ours, std::max(factor * e_torch, 1e-4))
         << label << " " << name << ": ours vs float64 " << e_ours << ", PyTorch fp32 vs float64 "
         << e_torch;
     c.worst_direct = std::max(c.worst_direct, rel_error(t, ref32.at(name)));
