@@ -9,16 +9,17 @@ through a file, so both sides compute the weights from their names instead (hash
 the C++ test has the same formula): uniform with standard deviation 0.02 (BN gamma: around 1),
 biases 0, the STN's last bias the identity transform, as torch_reference.py's init_release but
 hashed rather than drawn. BatchNorm runs in eval mode on the running statistics of a calibration
-batch of 4 (tests/train/model/paper_net_torch_test.cc says why not in training mode); the step
-is otherwise torch_reference.py's: STN on, dropout 0, L = L_recon (keypoint-weighted L2) +
-10 MSE(joints), on a batch drawn from --seed. --double computes in float64 (the same float32
-weights and running statistics; dumped as float32).
+batch of 4 (tests/train/model/paper_net_torch_test.cc says why not in training mode); STN on,
+dropout 0. The forward is torch_reference.py's, with its loss L_recon (keypoint-weighted L2) +
+10 MSE(joints) on a batch drawn from --seed; the backward starts from random gradients d_image
+and d_joints of the two outputs. --double computes in float64 (the same float32 weights and
+running statistics; dumped as float32).
 
 Writes to OUT (torch_reference.py's format): the batch (input, target_image, alpha,
-target_joints), buffer:<name> for the BN running statistics, out_image, out_joints, loss, and per
-parameter: weight_sample:<name> and grad_sample:<name>, the values at the indices
-sample_indices(n) (all of them for up to 65536 values), and grad_norm:<name>, the 2-norm of the
-whole gradient.
+target_joints), buffer:<name> for the BN running statistics, out_image, out_joints, loss,
+d_image, d_joints, and per parameter: weight_sample:<name> and grad_sample:<name>, the values at
+the indices sample_indices(n) (all of them for up to 65536 values), and grad_norm:<name>, the
+2-norm of the whole gradient.
 """
 import argparse
 import os
@@ -118,9 +119,15 @@ def main():
         x, target, alpha, target_joints = (t.double() for t in (x, target, alpha, target_joints))
     img, joints = net(x)
     loss = loss_fn(img, joints, target, alpha, target_joints)
-    loss.backward()
+    # The backward from random upstream gradients (the gradient of sum(img r) + sum(joints r_j)):
+    # the training loss's image gradient is small beside its joint gradient, so a wrong backward
+    # of the decoder path would hardly show in the encoder's gradients.
+    d_image = torch.randn(img.shape, generator=gen, dtype=torch.float32)
+    d_joints = torch.randn(joints.shape, generator=gen, dtype=torch.float32)
+    torch.autograd.backward([img, joints], [d_image.to(img.dtype), d_joints.to(img.dtype)])
     out = [("input", x), ("target_image", target), ("alpha", alpha), ("target_joints", target_joints),
-           ("out_image", img), ("out_joints", joints), ("loss", loss.reshape(1))]
+           ("out_image", img), ("out_joints", joints), ("loss", loss.reshape(1)), ("d_image", d_image),
+           ("d_joints", d_joints)]
     for name, p in net.named_parameters():
         idx = sample_indices(p.numel())
         out += [("weight_sample:" + name, p.view(-1)[idx]), ("grad_sample:" + name, p.grad.view(-1)[idx]),

@@ -2,8 +2,9 @@
 // decoder directly, joint module 8192, about 450 M parameters) against PyTorch: one forward and
 // backward on a batch of 2. tests/train/paper_net_reference.py builds the same network; both
 // compute the weights from their names with one formula (fill_hashed below), so no weights pass
-// through a file, and PyTorch dumps the BN running statistics, the outputs, the loss and, per
-// parameter, its gradient's 2-norm and its values at up to 65536 spread indices.
+// through a file, and PyTorch dumps the BN running statistics, the outputs, the loss, random
+// gradients of the two outputs to start the backward from and, per parameter, its gradient's
+// 2-norm and its values at up to 65536 spread indices.
 //
 // BatchNorm runs in eval mode, on the running statistics of another batch. In training mode, at
 // a batch of 2, each BatchNorm1d sees two samples: every feature's output is about +-1 and the
@@ -120,7 +121,8 @@ TEST(PaperNetTorchTest, ForwardBackwardMatchesPyTorch) {
   const HandLoss loss = hand_loss({}, *out.image, *out.joints, ref.at("target_image"),
                                   ref.at("alpha"), ref.at("target_joints"), &d_image, &d_joints);
   for (auto& p : net.params()) p.grad->zero();
-  net.backward(ctx, d_image, d_joints);
+  // From PyTorch's random output gradients: both heads weigh in (see paper_net_reference.py).
+  net.backward(ctx, ref.at("d_image"), ref.at("d_joints"));
 
   // The forward.
   EXPECT_LT(testing::rel_error(*out.image, ref.at("out_image")), 1e-3);
