@@ -14,7 +14,8 @@
 //      one gradient (its largest checked one, off by 0.1% of it plus 1e-6), each gradient in
 //      turn, must not pass.
 //   5. A second backward of the same forward leaves the input gradients as they are and
-//      doubles the parameter gradients (inputs' written, parameters' accumulated).
+//      doubles the parameter gradients (inputs' written, parameters' accumulated), up to
+//      round-off relative to the case's largest parameter gradient.
 //
 // run_path, expect_close and check_paths, for the float layer's fast kernels: the same instance
 // on the same values in several ExecContexts (ctx.fast = false gives the reference loops;
@@ -29,6 +30,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -222,11 +224,16 @@ inline void check_layer_gradients(LayerCase<double>& lc, ExecContext& ctx, Rng* 
     EXPECT_LE(max_rel_diff(dx[i], dx_once[i]), 1e-12)
         << "a second backward changed d" << lc.inputs[i].name
         << ": it must be written, not added to";
+  // Relative to the largest parameter gradient of the case: a gradient that is zero up to
+  // round-off (a bias in front of a BN) rounds differently when added onto itself.
+  double scale = 1e-30;
+  for (const TensorD& g : grads_once)
+    for (int64_t i = 0; i < g.size(); ++i) scale = std::max(scale, 2 * std::abs(g[i]));
   for (size_t j = 0; j < lc.params.size(); ++j) {
-    TensorD twice = grads_once[j];
-    for (int64_t i = 0; i < twice.size(); ++i) twice[i] *= 2;
-    EXPECT_LE(max_rel_diff(*lc.params[j].grad, twice), 1e-12)
-        << "a second backward did not add to d" << lc.params[j].name;
+    double diff = 0;
+    for (int64_t i = 0; i < grads_once[j].size(); ++i)
+      diff = std::max(diff, std::abs((*lc.params[j].grad)[i] - 2 * grads_once[j][i]));
+    EXPECT_LE(diff / scale, 1e-12) << "a second backward did not add to d" << lc.params[j].name;
   }
 }
 
@@ -254,6 +261,42 @@ LayerCase<T> unary_case(std::string name, Layer<T>& L, const Shape& x_shape,
                                std::vector<TensorT<T>>* dx) {
     L.backward(ctx, dy[0], *c, &(*dx)[0]);
   };
+  return lc;
+}
+
+// The case of a network piece that keeps its own working data (a block, a network):
+// y = net.forward(ctx, x), a reference to its output, and net.backward(ctx, dy, &dx), with
+// net.params(). forward, when given, runs in place of net.forward (a piece that takes more than
+// x, such as a dropout's Rng). Each parameter is drawn uniform in [-0.8, 0.8]: weights of order 1
+// keep the pre-activations spread out, away from the activations' kinks. net must outlive the
+// case.
+template <template <typename> class Net, typename T>
+LayerCase<T> net_case(
+    std::string name, Net<T>& net, const Shape& x_shape, Fill fill = uniform_fill(),
+    std::type_identity_t<std::function<const TensorT<T>&(ExecContext&, const TensorT<T>&)>>
+        forward = nullptr) {
+  if constexpr (requires(ExecContext & ctx, const TensorT<T>& x) { net.forward(ctx, x); }) {
+    if (!forward)
+      forward = [&net](ExecContext& ctx, const TensorT<T>& x) -> const TensorT<T>& {
+        return net.forward(ctx, x);
+      };
+  }
+  TT_CHECK(forward != nullptr, "net_case: the net's forward takes more than x: give a forward");
+  LayerCase<T> lc;
+  lc.name = std::move(name);
+  lc.inputs = {{"x", x_shape, std::move(fill)}};
+  lc.params = net.params();
+  lc.init = [params = lc.params](Rng* rng) {
+    for (const ParamRefT<T>& p : params)
+      *p.value = tensor_cast<T>(random_tensor(p.value->shape(), rng, -0.8, 0.8));
+  };
+  lc.forward = [forward = std::move(forward)](ExecContext& ctx, const std::vector<TensorT<T>>& x,
+                                              std::vector<TensorT<T>>* y) {
+    y->resize(1);
+    (*y)[0] = forward(ctx, x[0]);
+  };
+  lc.backward = [&net](ExecContext& ctx, const std::vector<TensorT<T>>& dy,
+                       std::vector<TensorT<T>>* dx) { net.backward(ctx, dy[0], &(*dx)[0]); };
   return lc;
 }
 
