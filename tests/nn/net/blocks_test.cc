@@ -1,16 +1,18 @@
-// The blocks: parameter and buffer names (checkpoints store them), output shapes, and a
-// finite-difference check in double of each block's input and parameter gradients, with and
-// without BN, for every activation (fused into BN and not).
+// The blocks: parameter and buffer names (checkpoints store them), output shapes, and the
+// layer-test template's gradient checks (finite differences in double of the input and every
+// parameter, a wrong backward caught, dx written and parameter gradients added to) on each
+// block, with and without BN, for every activation (fused into BN and not).
 #include "nn/net/blocks.h"
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include <string>
+
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
 
-using testing::GradVar;
 using testing::random_tensor;
 using testing::TensorD;
 
@@ -19,32 +21,6 @@ std::vector<std::string> names(const std::vector<ParamRefT<double>>& ps) {
   for (auto& p : ps) n.push_back(p.name);
   return n;
 }
-
-// loss = sum(block(x) * r); checks dx and every parameter's gradient, then that the check fails
-// when one coordinate of the first parameter's gradient is wrong.
-template <typename Block, typename Forward>
-void check_block(Block& block, TensorD x, Forward forward, uint64_t seed) {
-  ThreadPool pool(2);
-  ExecContext ctx(&pool);
-  Rng rng(seed);
-  // Weights of order 1 keep the pre-activations spread out (away from the ReLU kinks).
-  for (auto& p : block.params()) *p.value = random_tensor(p.value->shape(), &rng, -0.8, 0.8);
-  const TensorD r = random_tensor(forward(ctx, block, x).shape(), &rng);
-  auto loss = [&] { return testing::dot(forward(ctx, block, x), r); };
-  for (auto& p : block.params()) p.grad->zero();
-  loss();
-  TensorD dx;
-  block.backward(ctx, r, &dx);
-  std::vector<GradVar> vars{{"x", &x, &dx}};
-  for (auto& p : block.params()) vars.push_back({p.name, p.value, p.grad});
-  EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng, 200));
-  (*block.params()[0].grad)[0] += 0.01;
-  EXPECT_FALSE(testing::check_gradients({vars[1]}, loss, &rng, 200).passed) << vars[1].name;
-}
-
-auto plain_forward = [](ExecContext& ctx, auto& block, const TensorD& x) -> const TensorD& {
-  return block.forward(ctx, x);
-};
 
 const Activation kAll[] = {Activation::kNone, Activation::kReLU, Activation::kLeakyReLU,
                            Activation::kTanh};
@@ -83,15 +59,34 @@ TEST(BlocksTest, OptionsSetTheShapes) {
   EXPECT_EQ(up.forward(ctx, x).shape(), (Shape{2, 1, 12, 12}));
 }
 
-TEST(BlocksTest, ConvBlockGradients) {
-  Rng rng(2);
+// A block's case name: its kind, whether it has BN, its activation.
+std::string block_name(const char* kind, bool bn, Activation act) {
+  const char* act_names[] = {"none", "ReLU", "LeakyReLU", "Tanh"};
+  return std::string(kind) + (bn ? "(bn, " : "(") + act_names[int(act)] + ")";
+}
+
+// The template's gradient checks on make(bn, act), a block taking x_shape, for every (bn, act).
+template <typename MakeBlock>
+void check_every_variant(const char* kind, const Shape& x_shape, uint64_t seed, MakeBlock make) {
+  ThreadPool pool(2);
+  ExecContext ctx(&pool);
+  Rng rng(seed);
   for (const bool bn : {false, true})
     for (const Activation act : kAll) {
-      SCOPED_TRACE(::testing::Message() << "bn " << bn << " act " << int(act));
-      ConvBlockT<double> b(
-          {.in = 2, .out = 3, .kernel = 3, .reflect_pad = 1, .batch_norm = bn, .act = act});
-      check_block(b, random_tensor({3, 2, 5, 5}, &rng), plain_forward, 10 + int(act));
+      auto block = make(bn, act);
+      auto lc = testing::net_case(block_name(kind, bn, act), block, x_shape);
+      testing::check_layer_gradients(lc, ctx, &rng, 200);
     }
+}
+
+TEST(BlocksTest, ConvBlockGradients) {
+  check_every_variant("ConvBlock", {3, 2, 5, 5}, 2, [](bool bn, Activation act) {
+    return ConvBlockT<double>(
+        {.in = 2, .out = 3, .kernel = 3, .reflect_pad = 1, .batch_norm = bn, .act = act});
+  });
+  ThreadPool pool(2);
+  ExecContext ctx(&pool);
+  Rng rng(20);
   ConvBlockT<double> strided({.in = 2,
                               .out = 3,
                               .kernel = 3,
@@ -100,48 +95,44 @@ TEST(BlocksTest, ConvBlockGradients) {
                               .bias = false,
                               .batch_norm = true,
                               .act = Activation::kLeakyReLU});
-  check_block(strided, random_tensor({3, 2, 6, 6}, &rng), plain_forward, 20);
+  auto lc = testing::net_case("ConvBlock(stride 2, bn, LeakyReLU)", strided, {3, 2, 6, 6});
+  testing::check_layer_gradients(lc, ctx, &rng, 200);
 }
 
 TEST(BlocksTest, DeconvBlockGradients) {
-  Rng rng(3);
-  for (const bool bn : {false, true})
-    for (const Activation act : kAll) {
-      SCOPED_TRACE(::testing::Message() << "bn " << bn << " act " << int(act));
-      DeconvBlockT<double> b({.in = 3,
-                              .out = 2,
-                              .kernel = 3,
-                              .stride = 2,
-                              .pad = 1,
-                              .output_pad = 1,
-                              .bias = !bn,
-                              .batch_norm = bn,
-                              .act = act});
-      check_block(b, random_tensor({2, 3, 3, 3}, &rng), plain_forward, 30 + int(act));
-    }
+  check_every_variant("DeconvBlock", {2, 3, 3, 3}, 3, [](bool bn, Activation act) {
+    return DeconvBlockT<double>({.in = 3,
+                                 .out = 2,
+                                 .kernel = 3,
+                                 .stride = 2,
+                                 .pad = 1,
+                                 .output_pad = 1,
+                                 .bias = !bn,
+                                 .batch_norm = bn,
+                                 .act = act});
+  });
 }
 
 TEST(BlocksTest, LinearBlockGradients) {
-  Rng rng(4);
-  for (const bool bn : {false, true})
-    for (const Activation act : kAll) {
-      SCOPED_TRACE(::testing::Message() << "bn " << bn << " act " << int(act));
-      LinearBlockT<double> b({.in = 5, .out = 4, .batch_norm = bn, .act = act});
-      check_block(b, random_tensor({6, 5}, &rng), plain_forward, 40 + int(act));
-    }
+  check_every_variant("LinearBlock", {6, 5}, 4, [](bool bn, Activation act) {
+    return LinearBlockT<double>({.in = 5, .out = 4, .batch_norm = bn, .act = act});
+  });
 }
 
 // Dropout's mask is drawn from the Rng at each forward: the same seed for every loss evaluation
 // keeps the mask fixed, so the finite differences see one function.
 TEST(BlocksTest, ResidualBlockGradients) {
+  ThreadPool pool(2);
+  ExecContext ctx(&pool);
   Rng rng(5);
   ResidualBlockT<double> b({.channels = 2, .dropout = 0.3});
-  auto forward = [](ExecContext& ctx, ResidualBlockT<double>& block,
-                    const TensorD& x) -> const TensorD& {
-    Rng mask_rng(77);
-    return block.forward(ctx, x, &mask_rng);
-  };
-  check_block(b, random_tensor({3, 2, 4, 4}, &rng), forward, 50);
+  auto lc =
+      testing::net_case("ResidualBlock(dropout 0.3)", b, {3, 2, 4, 4}, testing::uniform_fill(),
+                        [&b](ExecContext& ctx, const TensorD& x) -> const TensorD& {
+                          Rng mask_rng(77);
+                          return b.forward(ctx, x, &mask_rng);
+                        });
+  testing::check_layer_gradients(lc, ctx, &rng, 200);
 }
 
 }  // namespace

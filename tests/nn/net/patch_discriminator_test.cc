@@ -1,17 +1,17 @@
 // The PatchGAN discriminator: its shapes (22x22 logits for a 96 input, the release's layer
-// widths) and a finite-difference check of the whole network in double (input and every
-// parameter), unconditional and conditional.
+// widths) and the layer-test template's gradient checks on the whole network in double (finite
+// differences of the input and every parameter, a wrong backward caught, dx written and
+// parameter gradients added to), unconditional and conditional.
 #include "nn/net/patch_discriminator.h"
 
 #include <gtest/gtest.h>
 
-#include "tests/nn/grad_check.h"
+#include <string>
+
+#include "tests/nn/layer_test.h"
 
 namespace transteleop {
 namespace {
-
-using testing::GradVar;
-using testing::TensorD;
 
 TEST(PatchDiscriminatorTest, ReleaseShapes) {
   ThreadPool pool(2);
@@ -23,11 +23,16 @@ TEST(PatchDiscriminatorTest, ReleaseShapes) {
   for (int64_t i = 0; i < x.size(); ++i) x[i] = float(rng.uniform(-1, 1));
   EXPECT_EQ(d.forward(ctx, x).shape(), (Shape{2, 1, 22, 22}));
   // Conv4 1->32 (bias), 32->64 (BN), 64->128 (BN), 128->1 (bias).
-  std::vector<std::pair<std::string, Shape>> expected{
-      {"layer0.conv.weight", {32, 1, 4, 4}}, {"layer0.conv.bias", {32}},
-      {"layer1.conv.weight", {64, 32, 4, 4}}, {"layer1.bn.weight", {64}}, {"layer1.bn.bias", {64}},
-      {"layer2.conv.weight", {128, 64, 4, 4}}, {"layer2.bn.weight", {128}}, {"layer2.bn.bias", {128}},
-      {"layer3.conv.weight", {1, 128, 4, 4}}, {"layer3.conv.bias", {1}}};
+  std::vector<std::pair<std::string, Shape>> expected{{"layer0.conv.weight", {32, 1, 4, 4}},
+                                                      {"layer0.conv.bias", {32}},
+                                                      {"layer1.conv.weight", {64, 32, 4, 4}},
+                                                      {"layer1.bn.weight", {64}},
+                                                      {"layer1.bn.bias", {64}},
+                                                      {"layer2.conv.weight", {128, 64, 4, 4}},
+                                                      {"layer2.bn.weight", {128}},
+                                                      {"layer2.bn.bias", {128}},
+                                                      {"layer3.conv.weight", {1, 128, 4, 4}},
+                                                      {"layer3.conv.bias", {1}}};
   const auto params = d.params();
   ASSERT_EQ(params.size(), expected.size());
   for (size_t i = 0; i < params.size(); ++i) {
@@ -37,6 +42,8 @@ TEST(PatchDiscriminatorTest, ReleaseShapes) {
   EXPECT_EQ(d.buffers().size(), 4u);
 }
 
+// The template's checks on a narrow discriminator (3 channels wide): a 16 input gives
+// 16 -> 8 -> 4 -> 3 -> 2, so every layer, BN and LeakyReLU included, sees several positions.
 void check_gradients(int in_channels) {
   ThreadPool pool(2);
   ExecContext ctx(&pool);
@@ -44,23 +51,11 @@ void check_gradients(int in_channels) {
   c.channels = 3;
   PatchDiscriminatorT<double> d(c, in_channels);
   Rng rng(2 + in_channels);
-  // Weights of order 1 keep the pre-activations spread out (away from the LeakyReLU kink).
-  for (auto& p : d.params()) *p.value = testing::random_tensor(p.value->shape(), &rng, -0.8, 0.8);
-  TensorD x = testing::random_tensor({3, in_channels, 16, 16}, &rng);  // 16 -> 8 -> 4 -> 3 -> 2
-  const TensorD& y0 = d.forward(ctx, x);
-  ASSERT_EQ(y0.shape(), (Shape{3, 1, 2, 2}));
-  const TensorD r = testing::random_tensor(y0.shape(), &rng);
-  auto loss = [&] { return testing::dot(d.forward(ctx, x), r); };
-  for (auto& p : d.params()) p.grad->zero();
-  loss();
-  TensorD dx;
-  d.backward(ctx, r, &dx);
-  std::vector<GradVar> vars{{"x", &x, &dx}};
-  for (auto& p : d.params()) vars.push_back({p.name, p.value, p.grad});
-  EXPECT_GRADIENTS_OK(testing::check_gradients(vars, loss, &rng, 200));
-  // The check can fail: a wrong coordinate of a BN layer's gradient is caught.
-  (*d.params()[3].grad)[0] += 0.01;
-  EXPECT_FALSE(testing::check_gradients({vars[4]}, loss, &rng, 200).passed) << vars[4].name;
+  const Shape x_shape{3, in_channels, 16, 16};
+  ASSERT_EQ(d.forward(ctx, testing::random_tensor(x_shape, &rng)).shape(), (Shape{3, 1, 2, 2}));
+  auto lc =
+      testing::net_case("PatchDiscriminator(in " + std::to_string(in_channels) + ")", d, x_shape);
+  testing::check_layer_gradients(lc, ctx, &rng, 200);
 }
 
 TEST(PatchDiscriminatorTest, GradientsMatchFiniteDifferences) {
