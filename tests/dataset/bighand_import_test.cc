@@ -11,28 +11,16 @@
 #include "render/hand_crop.h"
 #include "render/robot_loader.h"
 #include "render/shadow_builtin.h"
+#include "tests/core/error_text.h"
 #include "tests/dataset/bighand_layout.h"
+#include "tests/dataset/quiet_run.h"
 #include "tests/dataset/test_pairs.h"
 
 namespace transteleop {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-RunOptions quiet(ShardRange range, int threads) {
-  RunOptions options;
-  options.shards = range;
-  options.threads = threads;
-  options.log = nullptr;
-  return options;
-}
+using testing::error_of;
+using testing::quiet;
 
 TEST(BigHandImport, LabelsRoundTripAndBadLinesNameFileAndLine) {
   const std::string dir = testing::fresh_test_dir("bighand_labels");

@@ -11,12 +11,14 @@
 #include "core/error.h"
 #include "dataset/shard_reader.h"
 #include "dataset/shard_runner.h"
+#include "tests/dataset/quiet_run.h"
 #include "tests/dataset/test_pairs.h"
 
 namespace transteleop {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::quiet;
 
 // Slot (k, i) -> test_pair(seed(k, i)); every 7th slot is dropped (a rejected recording frame),
 // every 5th accepted one counts 2 rejected candidates before it. Sleeps a slot-dependent time so
@@ -57,14 +59,6 @@ ShardPlan test_plan(const std::string& config = "seed: 1\n") {
   plan.generator_config = config;
   plan.source_revision = "test";
   return plan;
-}
-
-RunOptions quiet(ShardRange range, int threads) {
-  RunOptions options;
-  options.shards = range;
-  options.threads = threads;
-  options.log = nullptr;
-  return options;
 }
 
 TEST(ShardRunner, ShardsHoldTheSlotsInOrderWithTheirRejects) {

@@ -10,12 +10,14 @@
 #include "dataset/shard_format.h"
 #include "dataset/shard_reader.h"
 #include "dataset/shard_writer.h"
+#include "tests/core/error_text.h"
 #include "tests/dataset/test_pairs.h"
 
 namespace transteleop {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::error_of;
 
 ShardInfo test_info(int64_t index = 3) {
   ShardInfo info;
@@ -57,15 +59,6 @@ void expect_same_pair(const Pair& a, const Pair& b) {
   EXPECT_EQ(a.attempts, b.attempts);
   EXPECT_EQ(a.origin, b.origin);
   EXPECT_EQ(a.frame_name, b.frame_name);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(ShardFormat, Crc32MatchesTheStandardCheckValue) {

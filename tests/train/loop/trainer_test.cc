@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/core/error_text.h"
 #include "tests/train/loop/loop_test_util.h"
 #include "train/loop/checkpoint.h"
 #include "train/loop/train_config.h"
@@ -22,6 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::read_bytes;
 using testing::tiny_dataset;
+using testing::error_of;
 using testing::tiny_train_config;
 using testing::write_file;
 
@@ -48,15 +50,6 @@ TrainRunResult train(const RunSetup& s, const std::string& run, bool resume, int
   o.max_steps = max_steps;
   o.out = nullptr;
   return run_training(o);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(TrainerTest, WritesLogsCurveAndCheckpointsAndTheLossFalls) {
