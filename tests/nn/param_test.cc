@@ -23,6 +23,13 @@ TransteleopNet small_net() {
   return TransteleopNet(cfg);
 }
 
+// small_net() with its weights drawn from rng.
+TransteleopNet initialized_net(Rng* rng) {
+  TransteleopNet net = small_net();
+  net.init(rng);
+  return net;
+}
+
 Tensor random_images(int n, int size, Rng* rng) {
   Tensor x({n, 1, size, size});
   for (int64_t i = 0; i < x.size(); ++i) x[i] = float(rng->uniform(-1, 1));
@@ -40,9 +47,8 @@ void expect_sized(const std::vector<ParamRef>& params) {
 }
 
 TEST(GradStorageTest, ForwardOnlyNetHoldsNoGradients) {
-  TransteleopNet net = small_net();
   Rng rng(1);
-  net.init(&rng);
+  TransteleopNet net = initialized_net(&rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   ctx.training = false;
@@ -56,9 +62,8 @@ TEST(GradStorageTest, ForwardOnlyNetHoldsNoGradients) {
 }
 
 TEST(GradStorageTest, BackwardAllocatesEveryGradient) {
-  TransteleopNet net = small_net();
   Rng rng(2);
-  net.init(&rng);
+  TransteleopNet net = initialized_net(&rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   const Tensor x = random_images(2, 32, &rng);
