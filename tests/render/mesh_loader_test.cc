@@ -99,6 +99,13 @@ bool contains(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f&
   return false;
 }
 
+// Checks that mesh is one triangle with each of points among its corners.
+void expect_one_triangle_with(const TriangleMesh& mesh, const std::vector<Eigen::Vector3f>& points) {
+  ASSERT_EQ(mesh.triangles.size(), 1u);
+  const std::vector<Eigen::Vector3f> corners = triangle_corners(mesh);
+  for (const Eigen::Vector3f& p : points) EXPECT_TRUE(contains(corners, p)) << p.transpose();
+}
+
 TEST(MeshLoader, ObjQuadIsTriangulatedAndWindingKept) {
   TempDir dir("obj");
   const std::string path = dir.write("pyramid.obj", testing_support::pyramid_obj());
@@ -135,35 +142,21 @@ TEST(MeshLoader, AsciiStl) {
                                      "solid t\n facet normal 0 0 1\n  outer loop\n"
                                      "   vertex 0 0 0\n   vertex 0.01 0 0\n   vertex 0 0.02 0\n"
                                      "  endloop\n endfacet\nendsolid t\n");
-  const TriangleMesh mesh = load_mesh_file(path);
-  ASSERT_EQ(mesh.triangles.size(), 1u);
-  const std::vector<Eigen::Vector3f> corners = triangle_corners(mesh);
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(0.01f, 0, 0)));
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(0, 0.02f, 0)));
+  expect_one_triangle_with(load_mesh_file(path), {{0.01f, 0, 0}, {0, 0.02f, 0}});
 }
 
 TEST(MeshLoader, GltfNodeTransformsAreComposedParentFirst) {
   TempDir dir("gltf");
   const std::string path = dir.write("tri.gltf", nested_triangle_gltf());
-  const TriangleMesh mesh = load_mesh_file(path);
-  ASSERT_EQ(mesh.triangles.size(), 1u);
   // v -> t + Rz(90) * (2 v):  (0,0,0) -> (1,2,3), (1,0,0) -> (1,4,3), (0,1,0) -> (-1,2,3).
-  const std::vector<Eigen::Vector3f> corners = triangle_corners(mesh);
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(1, 2, 3)));
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(1, 4, 3)));
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(-1, 2, 3)));
+  expect_one_triangle_with(load_mesh_file(path), {{1, 2, 3}, {1, 4, 3}, {-1, 2, 3}});
 }
 
 TEST(MeshLoader, ColladaZUpStaysInTheFileFrame) {
   TempDir dir("dae");
   const std::string path = dir.write("tri.dae", z_up_triangle_dae());
-  const TriangleMesh kept = load_mesh_file(path);
-  ASSERT_EQ(kept.triangles.size(), 1u);
   // The node's translation applies, the declared up axis does not.
-  const std::vector<Eigen::Vector3f> corners = triangle_corners(kept);
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(0, 0, 5)));
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(1, 0, 5)));
-  EXPECT_TRUE(contains(corners, Eigen::Vector3f(0, 0, 7)));
+  expect_one_triangle_with(load_mesh_file(path), {{0, 0, 5}, {1, 0, 5}, {0, 0, 7}});
   // What assimp does without the setting: Z_UP rotated into Y up, so z turns into y.
   MeshLoadOptions options;
   options.ignore_collada_up_axis = false;

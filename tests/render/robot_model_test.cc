@@ -36,6 +36,14 @@ bool has(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
+// tiny_urdf() with one more revolute joint, 'bad', that mimics the joint named source.
+std::string urdf_with_mimic_of(const std::string& source) {
+  return tiny_urdf(
+      "<link name='extra'/><joint name='bad' type='revolute'><parent link='base'/>"
+      "<child link='extra'/><axis xyz='1 0 0'/><limit lower='0' upper='1' effort='1' "
+      "velocity='1'/><mimic joint='" + source + "'/></joint>");
+}
+
 // Sets an environment variable for one scope and restores the previous value.
 class ScopedEnv {
  public:
@@ -166,18 +174,12 @@ TEST(RobotModel, UnsupportedJointsAndBadMimicsAreRejected) {
   EXPECT_TRUE(has(e1, "'free'")) << e1;
   EXPECT_TRUE(has(e1, "floating")) << e1;
 
-  const std::string unknown_source = tiny_urdf(
-      "<link name='extra'/><joint name='bad' type='revolute'><parent link='base'/>"
-      "<child link='extra'/><axis xyz='1 0 0'/><limit lower='0' upper='1' effort='1' "
-      "velocity='1'/><mimic joint='shouldr'/></joint>");
+  const std::string unknown_source = urdf_with_mimic_of("shouldr");
   const std::string e2 = error_of([&] { load_urdf_string(unknown_source, "", "m.urdf"); });
   EXPECT_TRUE(has(e2, "'bad' mimics 'shouldr'")) << e2;
   EXPECT_TRUE(has(e2, "did you mean 'shoulder'")) << e2;
 
-  const std::string of_fixed = tiny_urdf(
-      "<link name='extra'/><joint name='bad' type='revolute'><parent link='base'/>"
-      "<child link='extra'/><axis xyz='1 0 0'/><limit lower='0' upper='1' effort='1' "
-      "velocity='1'/><mimic joint='tool_mount'/></joint>");
+  const std::string of_fixed = urdf_with_mimic_of("tool_mount");
   EXPECT_TRUE(has(error_of([&] { load_urdf_string(of_fixed, "", "m.urdf"); }), "fixed joint"));
 
   const std::string cycle =
