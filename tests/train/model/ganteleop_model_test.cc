@@ -22,18 +22,15 @@ TEST(GanteleopModelTest, ReducerCalledOncePerOptimizerBeforeItsStep) {
   for (bool conditional : {false, true}) {
     GanteleopModel model(tiny_config(conditional));
     Rng rng(1);
-    model.init(&rng);
-    const Batch batch = testing::random_batch(2, &rng);
-    testing::expect_step_uses_reduced_gradients(&model, batch);
+    const Batch batch = testing::init_and_draw_batch(&model, 2, &rng);
+    testing::expect_reducer_contract(&model, batch);
     testing::CountingReducer r;
     r.model = &model;
     ThreadPool pool(2);
     ExecContext ctx(&pool);
-    testing::expect_reduce_once_per_optimizer_before_step(&model, batch);
     model.train_step(ctx, batch, &rng, r.fn());
     ASSERT_EQ(r.calls, 2);
     EXPECT_EQ(r.optimizer_of_call, (std::vector<int>{1, 0})) << "D step, then G step";
-    testing::expect_unique_names(&model);
     ASSERT_EQ(model.optimizers().size(), 2u);
     EXPECT_EQ(model.optimizers()[0]->params()[0].name.rfind("gen.", 0), 0u);
     EXPECT_EQ(model.optimizers()[1]->params()[0].name.rfind("disc.", 0), 0u);
@@ -49,8 +46,7 @@ TEST(GanteleopModelTest, AdversarialGradientReachesTheGenerator) {
   c.loss.joint_weight = 0;
   GanteleopModel model(c);
   Rng rng(2);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(2, &rng);
+  const Batch batch = testing::init_and_draw_batch(&model, 2, &rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   double dec_out = 0, joint = 0;
@@ -75,8 +71,7 @@ TEST(GanteleopModelTest, AdversarialGradientReachesTheGenerator) {
 TEST(GanteleopModelTest, GeneratorLossFallsAndPredictIsDeterministic) {
   GanteleopModel model(tiny_config(false));
   Rng rng(3);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(4, &rng);
+  const Batch batch = testing::init_and_draw_batch(&model, 4, &rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   std::vector<double> hand;

@@ -44,6 +44,12 @@ inline Batch random_batch(int N, Rng* rng) {
   return b;
 }
 
+// Draws the model's weights, then a batch of N pairs, from rng (in that order).
+inline Batch init_and_draw_batch(Model* model, int N, Rng* rng) {
+  model->init(rng);
+  return random_batch(N, rng);
+}
+
 // The compact Transteleop structure shrunk for tests (base width 4: 64 channels at 6x6).
 inline void make_tiny(TransteleopConfig* net) {
   net->base_channels = 4;
@@ -129,6 +135,14 @@ inline void expect_unique_names(Model* model) {
   for (auto& p : model->params()) EXPECT_TRUE(names.insert(p.name).second) << "duplicate " << p.name;
   for (auto& p : model->buffers()) EXPECT_TRUE(names.insert(p.name).second) << "duplicate " << p.name;
   EXPECT_GT(model->params().size(), 0u);
+}
+
+// The reducer contract every model keeps, checked on a fresh model: the step uses the reduced
+// gradients, each optimizer's parameters are reduced once before its step, the names are unique.
+inline void expect_reducer_contract(Model* model, const Batch& batch) {
+  expect_step_uses_reduced_gradients(model, batch);  // needs the fresh optimizer
+  expect_reduce_once_per_optimizer_before_step(model, batch);
+  expect_unique_names(model);
 }
 
 // Steps on one fixed batch: the total loss must fall (mean of the last 3 below 60% of the first).

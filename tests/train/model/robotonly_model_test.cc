@@ -17,8 +17,7 @@ ModelConfig tiny_config() {
 TEST(RobotonlyModelTest, LossFallsOnAFixedBatch) {
   RobotonlyModel model(tiny_config());
   Rng rng(1);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(4, &rng);
+  const Batch batch = testing::init_and_draw_batch(&model, 4, &rng);
   const auto totals = testing::expect_loss_falls(&model, batch, 30, 0.5);
   std::printf("total %.4f -> %.4f\n", totals.front(), totals.back());
 }
@@ -32,16 +31,13 @@ TEST(RobotonlyModelTest, NoDecoderAndReducerContract) {
     EXPECT_NE(p.name.rfind("stn.", 0), 0u) << p.name;  // no STN by default
   }
   const Batch batch = testing::random_batch(2, &rng);
-  testing::expect_step_uses_reduced_gradients(&model, batch);
-  testing::expect_reduce_once_per_optimizer_before_step(&model, batch);
-  testing::expect_unique_names(&model);
+  testing::expect_reducer_contract(&model, batch);
 }
 
 TEST(RobotonlyModelTest, PredictsFromTheRobotImage) {
   RobotonlyModel model(tiny_config());
   Rng rng(3);
-  model.init(&rng);
-  Batch batch = testing::random_batch(3, &rng);
+  Batch batch = testing::init_and_draw_batch(&model, 3, &rng);
   testing::expect_deterministic_eval_predict(&model, batch);
   ThreadPool pool(2);
   ExecContext ctx(&pool);

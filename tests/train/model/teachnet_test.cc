@@ -81,18 +81,14 @@ TEST(TeachNetTest, LossFallsAndReducerContract) {
   {
     TeachNetModel model(tiny_model());
     Rng rng(2);
-    model.init(&rng);
-    const Batch batch = testing::random_batch(4, &rng);
+    const Batch batch = testing::init_and_draw_batch(&model, 4, &rng);
     const auto totals = testing::expect_loss_falls(&model, batch, 30, 0.5);
     std::printf("total %.4f -> %.4f\n", totals.front(), totals.back());
   }
   TeachNetModel model(tiny_model());
   Rng rng(3);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(2, &rng);
-  testing::expect_step_uses_reduced_gradients(&model, batch);
-  testing::expect_reduce_once_per_optimizer_before_step(&model, batch);
-  testing::expect_unique_names(&model);
+  const Batch batch = testing::init_and_draw_batch(&model, 2, &rng);
+  testing::expect_reducer_contract(&model, batch);
   testing::expect_deterministic_eval_predict(&model, batch);
 }
 
@@ -105,8 +101,7 @@ TEST(TeachNetTest, ConsistencyGradientStopsAtTheRobotEmbedding) {
   c.loss.human_weight = 0;
   TeachNetModel model(c);
   Rng rng(4);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(3, &rng);
+  const Batch batch = testing::init_and_draw_batch(&model, 3, &rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   double human = 0, robot = 0;

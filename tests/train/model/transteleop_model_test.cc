@@ -23,8 +23,7 @@ TEST(TransteleopModelTest, LossFallsOnAFixedBatch) {
   for (bool stn : {true, false}) {
     TransteleopModel model(tiny_config(stn));
     Rng rng(1);
-    model.init(&rng);
-    const Batch batch = testing::random_batch(4, &rng);
+    const Batch batch = testing::init_and_draw_batch(&model, 4, &rng);
     const auto totals = testing::expect_loss_falls(&model, batch, 12);
     EXPECT_EQ(model.optimizers()[0]->steps(), 12);
     std::printf("stn %d: total %.4f -> %.4f\n", int(stn), totals.front(), totals.back());
@@ -36,8 +35,7 @@ TEST(TransteleopModelTest, TermsAreTheWeightedHandLoss) {
   c.loss.joint_weight = 3;
   TransteleopModel model(c);
   Rng rng(2);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(3, &rng);
+  const Batch batch = testing::init_and_draw_batch(&model, 3, &rng);
   ThreadPool pool(2);
   ExecContext ctx(&pool);
   const auto t = model.train_step(ctx, batch, &rng, [](const std::vector<ParamRef>&) {});
@@ -49,11 +47,8 @@ TEST(TransteleopModelTest, TermsAreTheWeightedHandLoss) {
 TEST(TransteleopModelTest, ReducerIsCalledOnceBeforeTheStep) {
   TransteleopModel model(tiny_config(true));
   Rng rng(3);
-  model.init(&rng);
-  const Batch batch = testing::random_batch(2, &rng);
-  testing::expect_step_uses_reduced_gradients(&model, batch);  // needs the fresh optimizer
-  testing::expect_reduce_once_per_optimizer_before_step(&model, batch);
-  testing::expect_unique_names(&model);
+  const Batch batch = testing::init_and_draw_batch(&model, 2, &rng);
+  testing::expect_reducer_contract(&model, batch);
   // Every parameter is trained by the one optimizer.
   EXPECT_EQ(model.optimizers()[0]->params().size(), model.params().size());
 }
@@ -64,8 +59,7 @@ TEST(TransteleopModelTest, PredictsRadiansThroughTheReleaseMapping) {
     c.joint_output = mode;
     TransteleopModel model(c);
     Rng rng(4);
-    model.init(&rng);
-    const Batch batch = testing::random_batch(3, &rng);
+    const Batch batch = testing::init_and_draw_batch(&model, 3, &rng);
     testing::expect_deterministic_eval_predict(&model, batch);
     ThreadPool pool(2);
     ExecContext ctx(&pool);
