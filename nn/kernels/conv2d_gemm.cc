@@ -16,10 +16,29 @@ ConvGeometry geometry(const ConvParams& L, const Shape& xs, const Shape& ys) {
 }
 }  // namespace
 
-void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x, Tensor* y, ConvGemmState* s) {
-  if (ctx.bf16) refresh_bf16_copy(ctx, L.W, &s->W_bf16);
+Bf16Operands gemm_forward_weights(ExecContext& ctx, const Tensor& W, ConvGemmState* s) {
+  if (ctx.bf16) refresh_bf16_copy(ctx, W, &s->W_bf16);
   s->has_bf16 = ctx.bf16;
-  const Bf16Operands w16{ctx.bf16 ? s->W_bf16.data() : nullptr, nullptr};
+  return {ctx.bf16 ? s->W_bf16.data() : nullptr, nullptr};
+}
+
+Bf16Operands gemm_backward_weights(const ExecContext& ctx, const ConvGemmState* s) {
+  const bool pre = ctx.bf16 && s && s->has_bf16;
+  return {pre ? s->W_bf16.data() : nullptr, nullptr};
+}
+
+void add_channel_bias(const Tensor& b, int C, int64_t count, int64_t ld, float* y) {
+  for (int o = 0; o < C; ++o)
+    for (int64_t p = 0; p < count; ++p) y[o * ld + p] += b[o];
+}
+
+void add_channel_sums(const float* dy, int C, int64_t count, int64_t ld, float* db) {
+  for (int o = 0; o < C; ++o)
+    for (int64_t p = 0; p < count; ++p) db[o] += dy[o * ld + p];
+}
+
+void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x, Tensor* y, ConvGemmState* s) {
+  const Bf16Operands w16 = gemm_forward_weights(ctx, L.W, s);
   const Shape xs = x.shape(), ys = y->shape();
   const ConvGeometry geo = geometry(L, xs, ys);
   const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
@@ -44,31 +63,26 @@ void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x,
           a.m = L.out_channels, a.n = ct, a.k = K, a.lda = K, a.ldb = ct, a.ldc = hw;
           gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), col.data(), yn + int64_t(r0) * OW, w16);
         }
-        if (L.has_bias)
-          for (int o = 0; o < L.out_channels; ++o)
-            for (int64_t p = 0; p < hw; ++p) yn[o * hw + p] += L.b[o];
+        if (L.has_bias) add_channel_bias(L.b, L.out_channels, hw, hw, yn);
         continue;
       }
+      // A group of g > 1 images: y_group (Cout, g*hw) = W (Cout, K) * col (K, g*hw), then
+      // scattered back to the images.
       for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
-      float* dst = g == 1 ? y->data() + n * L.out_channels * hw : out.data();
       GemmArgs a;
       a.m = L.out_channels, a.n = cols, a.k = K, a.lda = K, a.ldb = cols, a.ldc = cols;
-      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), col.data(), dst, w16);
-      if (g > 1) scatter_images(out.data(), int(n), g, L.out_channels, hw, y->data());
+      gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, L.W.data(), col.data(), out.data(), w16);
+      scatter_images(out.data(), int(n), g, L.out_channels, hw, y->data());
       if (L.has_bias)
         for (int k = 0; k < g; ++k)
-          for (int o = 0; o < L.out_channels; ++o) {
-            float* row = y->data() + ((n + k) * L.out_channels + o) * hw;
-            for (int64_t p = 0; p < hw; ++p) row[p] += L.b[o];
-          }
+          add_channel_bias(L.b, L.out_channels, hw, hw, y->data() + (n + k) * L.out_channels * hw);
     }
   });
 }
 
 void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x, const Tensor& dy,
                           const ConvGemmState* s, ConvGrads G, Tensor* dx) {
-  const bool pre = ctx.bf16 && s && s->has_bf16;
-  const Bf16Operands w16{pre ? s->W_bf16.data() : nullptr, nullptr};
+  const Bf16Operands w16 = gemm_backward_weights(ctx, s);
   const Shape xs = x.shape(), ys = dy.shape();
   const ConvGeometry geo = geometry(L, xs, ys);
   const int64_t K = geo.rows(), hw = geo.cols(), x_img = int64_t(xs[1]) * xs[2] * xs[3];
@@ -101,9 +115,7 @@ void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x
           a.trans_b = true, a.m = Cout, a.n = K, a.k = ct, a.lda = hw, a.ldb = ct, a.ldc = K;
           a.beta = reduce.beta_for(t);
           gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, dyt, col.data(), dW_t);
-          if (db_t)
-            for (int o = 0; o < Cout; ++o)
-              for (int64_t p = 0; p < ct; ++p) db_t[o] += dyt[o * hw + p];
+          if (db_t) add_channel_sums(dyt, Cout, ct, hw, db_t);
           if (dxn) {
             GemmArgs d;
             d.trans_a = true, d.m = K, d.n = ct, d.k = Cout, d.lda = K, d.ldb = hw, d.ldc = ct;
@@ -114,19 +126,15 @@ void conv2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x
         continue;
       }
       for (int k = 0; k < g; ++k) im2col(geo, x.data() + (n + k) * x_img, col.data() + k * hw, cols);
-      const float* dyp = dy.data() + n * Cout * hw;
-      if (g > 1) {
-        gather_images(dy.data(), int(n), g, Cout, hw, dyg.data());
-        dyp = dyg.data();
-      }
+      // A group of g > 1 images, their dy gathered into dyg (Cout, g*hw).
+      gather_images(dy.data(), int(n), g, Cout, hw, dyg.data());
+      const float* dyp = dyg.data();
       // dW (Cout, K) += dy (Cout, cols) * col^T (cols, K)
       GemmArgs a;
       a.trans_b = true, a.m = Cout, a.n = K, a.k = cols, a.lda = cols, a.ldb = cols, a.ldc = K;
       a.beta = reduce.beta_for(t);
       gemm(ctx.workspace(t).gemm_bf16, true, ctx.bf16, a, dyp, col.data(), dW_t);
-      if (db_t)
-        for (int o = 0; o < Cout; ++o)
-          for (int64_t p = 0; p < cols; ++p) db_t[o] += dyp[o * cols + p];
+      if (db_t) add_channel_sums(dyp, Cout, cols, cols, db_t);
       if (dx) {
         // dcol (K, cols) = W^T (K, Cout) * dy (Cout, cols), then scattered back to the pixels.
         GemmArgs d;

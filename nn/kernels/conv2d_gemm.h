@@ -9,6 +9,7 @@
 
 #include "nn/exec_context.h"
 #include "nn/kernels/conv_args.h"
+#include "nn/kernels/gemm.h"
 
 namespace transteleop {
 
@@ -17,6 +18,15 @@ struct ConvGemmState {
   std::vector<uint16_t> W_bf16;  // bf16 copy of W, made by a bf16 forward (grow-only)
   bool has_bf16 = false;         // W_bf16 holds the forward's W
 };
+
+// The pre-rounded W for a GEMM forward: refreshes s->W_bf16 from W when ctx.bf16 (none in fp32).
+Bf16Operands gemm_forward_weights(ExecContext& ctx, const Tensor& W, ConvGemmState* s);
+// The same for a backward: the forward's copy when it made one, else none (the GEMM rounds W).
+Bf16Operands gemm_backward_weights(const ExecContext& ctx, const ConvGemmState* s);
+// y[o * ld + p] += b[o] for o < C, p < count: the bias of C channel rows of stride ld.
+void add_channel_bias(const Tensor& b, int C, int64_t count, int64_t ld, float* y);
+// db[o] += sum_p dy[o * ld + p], p < count, in that order: the bias gradient of C channel rows.
+void add_channel_sums(const float* dy, int C, int64_t count, int64_t ld, float* db);
 
 // x: (N, Cin, H, W); y: (N, Cout, OH, OW), sized by the caller.
 void conv2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x, Tensor* y, ConvGemmState* s);

@@ -14,16 +14,10 @@ void conv2d_reference_forward(const ConvParamsT<T>& L, const TensorT<T>& x, Tens
         for (int ow = 0; ow < ys[3]; ++ow) {
           T sum = L.has_bias ? L.b[o] : T(0);
           for (int c = 0; c < xs[1]; ++c)
-            for (int i = 0; i < k; ++i) {
-              const int h = oh * L.stride - L.padding + i;
-              if (h < 0 || h >= xs[2]) continue;
-              for (int j = 0; j < k; ++j) {
-                const int w = ow * L.stride - L.padding + j;
-                if (w < 0 || w >= xs[3]) continue;
-                sum += L.W[((int64_t(o) * xs[1] + c) * k + i) * k + j] *
-                       x[((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w];
-              }
-            }
+            for_each_tap(L, oh, ow, xs[2], xs[3], [&](int i, int j, int h, int w) {
+              sum += L.W[((int64_t(o) * xs[1] + c) * k + i) * k + j] *
+                     x[((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w];
+            });
           (*y)[((int64_t(n) * ys[1] + o) * ys[2] + oh) * ys[3] + ow] = sum;
         }
 }
@@ -41,18 +35,12 @@ void conv2d_reference_backward(const ConvParamsT<T>& L, const TensorT<T>& x, con
           const T g = dy[((int64_t(n) * ys[1] + o) * ys[2] + oh) * ys[3] + ow];
           if (L.has_bias) G.db[o] += g;
           for (int c = 0; c < xs[1]; ++c)
-            for (int i = 0; i < k; ++i) {
-              const int h = oh * L.stride - L.padding + i;
-              if (h < 0 || h >= xs[2]) continue;
-              for (int j = 0; j < k; ++j) {
-                const int w = ow * L.stride - L.padding + j;
-                if (w < 0 || w >= xs[3]) continue;
-                const int64_t xi = ((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w;
-                const int64_t wi = ((int64_t(o) * xs[1] + c) * k + i) * k + j;
-                G.dW[wi] += g * x[xi];
-                if (dx) (*dx)[xi] += g * L.W[wi];
-              }
-            }
+            for_each_tap(L, oh, ow, xs[2], xs[3], [&](int i, int j, int h, int w) {
+              const int64_t xi = ((int64_t(n) * xs[1] + c) * xs[2] + h) * xs[3] + w;
+              const int64_t wi = ((int64_t(o) * xs[1] + c) * k + i) * k + j;
+              G.dW[wi] += g * x[xi];
+              if (dx) (*dx)[xi] += g * L.W[wi];
+            });
         }
 }
 

@@ -46,6 +46,23 @@ S& backend_state(std::variant<Alternatives...>* v) {
   return std::get<S>(*v);
 }
 
+// The taps of output pixel (oh, ow) of L's k x k window, stride s, zero padding p, over an H x W
+// plane: calls f(i, j, h, w) for each kernel offset (i, j), rows before columns, whose pixel
+// (h, w) = (oh*s - p + i, ow*s - p + j) lies inside the plane (the padding adds nothing). A
+// convolution taps input pixels from an output pixel; a transposed one, output from input.
+template <typename T, typename F>
+void for_each_tap(const ConvParamsT<T>& L, int oh, int ow, int H, int W, F f) {
+  for (int i = 0; i < L.kernel; ++i) {
+    const int h = oh * L.stride - L.padding + i;
+    if (h < 0 || h >= H) continue;
+    for (int j = 0; j < L.kernel; ++j) {
+      const int w = ow * L.stride - L.padding + j;
+      if (w < 0 || w >= W) continue;
+      f(i, j, h, w);
+    }
+  }
+}
+
 inline const char* conv_backend_name(ConvBackend b) {
   switch (b) {
     case ConvBackend::kReference: return "reference";

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "nn/kernels/bf16_weights.h"
 #include "nn/kernels/gemm.h"
 #include "nn/kernels/im2col.h"
 #include "nn/kernels/image_group.h"
@@ -20,12 +19,11 @@ ConvGeometry adjoint_geometry(const ConvParams& L, const Shape& xs, const Shape&
 
 void conv_transpose2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const Tensor& x, Tensor* y,
                                    ConvGemmState* s) {
-  if (ctx.bf16) refresh_bf16_copy(ctx, L.W, &s->W_bf16);
-  s->has_bf16 = ctx.bf16;
-  const Bf16Operands w16{ctx.bf16 ? s->W_bf16.data() : nullptr, nullptr};
+  const Bf16Operands w16 = gemm_forward_weights(ctx, L.W, s);
   const Shape xs = x.shape(), ys = y->shape();
   const ConvGeometry geo = adjoint_geometry(L, xs, ys);
   const int64_t R = geo.rows(), hw = geo.cols(), y_img = int64_t(ys[1]) * ys[2] * ys[3];
+  const int64_t ohw = int64_t(ys[2]) * ys[3];
   const int Cin = L.in_channels;
   ctx.pool->parallel_for(xs[0], [&](int64_t n0, int64_t n1, int t) {
     const int g_max = image_group_size(hw, n1 - n0);
@@ -48,9 +46,7 @@ void conv_transpose2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const 
         float* yn = y->data() + (n + k) * y_img;
         std::fill(yn, yn + y_img, 0.f);  // zeroed by the thread that owns the image
         col2im_add(geo, col.data() + k * hw, cols, yn);
-        if (L.has_bias)
-          for (int o = 0; o < ys[1]; ++o)
-            for (int64_t q = 0; q < int64_t(ys[2]) * ys[3]; ++q) yn[o * ys[2] * ys[3] + q] += L.b[o];
+        if (L.has_bias) add_channel_bias(L.b, ys[1], ohw, ohw, yn);
       }
     }
   });
@@ -58,8 +54,7 @@ void conv_transpose2d_gemm_forward(ExecContext& ctx, const ConvParams& L, const 
 
 void conv_transpose2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const Tensor& x, const Tensor& dy,
                                     const ConvGemmState* s, ConvGrads G, Tensor* dx) {
-  const bool pre = ctx.bf16 && s && s->has_bf16;
-  const Bf16Operands w16{pre ? s->W_bf16.data() : nullptr, nullptr};
+  const Bf16Operands w16 = gemm_backward_weights(ctx, s);
   const Shape xs = x.shape(), ys = dy.shape();
   const ConvGeometry geo = adjoint_geometry(L, xs, ys);
   const int64_t R = geo.rows(), hw = geo.cols(), y_img = int64_t(ys[1]) * ys[2] * ys[3];
@@ -81,9 +76,7 @@ void conv_transpose2d_gemm_backward(ExecContext& ctx, const ConvParams& L, const
       for (int k = 0; k < g; ++k) {
         const float* dyn = dy.data() + (n + k) * y_img;
         im2col(geo, dyn, col.data() + k * hw, cols);
-        if (db_t)
-          for (int o = 0; o < Cout; ++o)
-            for (int64_t q = 0; q < ohw; ++q) db_t[o] += dyn[o * ohw + q];
+        if (db_t) add_channel_sums(dyn, Cout, ohw, ohw, db_t);
       }
       gather_images(x.data(), int(n), g, Cin, hw, buf.data());
       // dW (Cin, R) += x (Cin, cols) * col^T (cols, R)

@@ -19,16 +19,10 @@ void conv_transpose2d_reference_forward(const ConvParamsT<T>& L, const TensorT<T
         for (int iw = 0; iw < xs[3]; ++iw) {
           const T v = x[((int64_t(n) * xs[1] + c) * xs[2] + ih) * xs[3] + iw];
           for (int o = 0; o < ys[1]; ++o)
-            for (int i = 0; i < k; ++i) {
-              const int h = ih * L.stride - L.padding + i;
-              if (h < 0 || h >= ys[2]) continue;
-              for (int j = 0; j < k; ++j) {
-                const int w = iw * L.stride - L.padding + j;
-                if (w < 0 || w >= ys[3]) continue;
-                (*y)[((int64_t(n) * ys[1] + o) * ys[2] + h) * ys[3] + w] +=
-                    v * L.W[((int64_t(c) * ys[1] + o) * k + i) * k + j];
-              }
-            }
+            for_each_tap(L, ih, iw, ys[2], ys[3], [&](int i, int j, int h, int w) {
+              (*y)[((int64_t(n) * ys[1] + o) * ys[2] + h) * ys[3] + w] +=
+                  v * L.W[((int64_t(c) * ys[1] + o) * k + i) * k + j];
+            });
         }
 }
 
@@ -50,18 +44,12 @@ void conv_transpose2d_reference_backward(const ConvParamsT<T>& L, const TensorT<
           const int64_t xi = ((int64_t(n) * xs[1] + c) * xs[2] + ih) * xs[3] + iw;
           T gx = 0;
           for (int o = 0; o < ys[1]; ++o)
-            for (int i = 0; i < k; ++i) {
-              const int h = ih * L.stride - L.padding + i;
-              if (h < 0 || h >= ys[2]) continue;
-              for (int j = 0; j < k; ++j) {
-                const int w = iw * L.stride - L.padding + j;
-                if (w < 0 || w >= ys[3]) continue;
-                const T g = dy[((int64_t(n) * ys[1] + o) * ys[2] + h) * ys[3] + w];
-                const int64_t wi = ((int64_t(c) * ys[1] + o) * k + i) * k + j;
-                gx += g * L.W[wi];
-                G.dW[wi] += g * x[xi];
-              }
-            }
+            for_each_tap(L, ih, iw, ys[2], ys[3], [&](int i, int j, int h, int w) {
+              const T g = dy[((int64_t(n) * ys[1] + o) * ys[2] + h) * ys[3] + w];
+              const int64_t wi = ((int64_t(c) * ys[1] + o) * k + i) * k + j;
+              gx += g * L.W[wi];
+              G.dW[wi] += g * x[xi];
+            });
           if (dx) (*dx)[xi] = gx;
         }
 }
