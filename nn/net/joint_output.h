@@ -40,27 +40,13 @@ struct JointOutputMap {
 
   // theta = out * (upper - lower) + lower (normalized) or out (radians).
   void to_radians(const Tensor& out, Tensor* theta) const {
-    check(out);
-    theta->resize(out.shape());
-    const int J = out.dim(1);
-    for (int64_t i = 0; i < out.size(); ++i) {
-      const int j = int(i % J);
-      (*theta)[i] = mode == JointOutput::kRadians
-                        ? out[i]
-                        : out[i] * (upper_rad[j] - lower_rad[j]) + lower_rad[j];
-    }
+    map_joints(out, theta,
+               [&](float v, int j) { return v * (upper_rad[j] - lower_rad[j]) + lower_rad[j]; });
   }
   // The inverse, for the targets: out = (theta - lower) / (upper - lower).
   void to_output(const Tensor& theta, Tensor* out) const {
-    check(theta);
-    out->resize(theta.shape());
-    const int J = theta.dim(1);
-    for (int64_t i = 0; i < theta.size(); ++i) {
-      const int j = int(i % J);
-      (*out)[i] = mode == JointOutput::kRadians
-                      ? theta[i]
-                      : (theta[i] - lower_rad[j]) / (upper_rad[j] - lower_rad[j]);
-    }
+    map_joints(theta, out,
+               [&](float v, int j) { return (v - lower_rad[j]) / (upper_rad[j] - lower_rad[j]); });
   }
   // dL/dout = dL/dtheta * (upper - lower) (normalized), or dL/dtheta (radians); in place.
   void theta_grad_to_output(Tensor* g) const {
@@ -71,6 +57,15 @@ struct JointOutputMap {
   }
 
  private:
+  // dst[n][j] = f(src[n][j], j) (normalized) or src[n][j] (radians); src, dst: (N, joints).
+  template <typename F>
+  void map_joints(const Tensor& src, Tensor* dst, F f) const {
+    check(src);
+    dst->resize(src.shape());
+    const int J = src.dim(1);
+    for (int64_t i = 0; i < src.size(); ++i)
+      (*dst)[i] = mode == JointOutput::kRadians ? src[i] : f(src[i], int(i % J));
+  }
   void check(const Tensor& t) const {
     TT_CHECK(t.rank() == 2 && t.dim(1) == joints(), "joint tensor ", t.shape(), " expected (N, ",
              joints(), ")");
