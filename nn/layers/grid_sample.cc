@@ -1,5 +1,6 @@
 #include "nn/layers/grid_sample.h"
 
+#include <array>
 #include <cmath>
 
 namespace transteleop {
@@ -11,6 +12,11 @@ struct Bilinear {
   int x0, y0;
   T wx1, wy1;  // weights of the x0+1 column and y0+1 row (the others get 1 - w)
   T ix_scale, iy_scale;  // d ix / d grid_x, d iy / d grid_y
+
+  // The weights of the corners 00, 01, 10, 11 as (row, col).
+  std::array<T, 4> weights() const {
+    return {(1 - wx1) * (1 - wy1), wx1 * (1 - wy1), (1 - wx1) * wy1, wx1 * wy1};
+  }
 };
 
 template <typename T>
@@ -39,8 +45,7 @@ void GridSampleT<T>::forward(ExecContext& ctx, const TensorT<T>& image, const Te
       for (int64_t p = 0; p < int64_t(OH) * OW; ++p) {
         const T* g = grid.data() + (n * OH * OW + p) * 2;
         const Bilinear<T> b = bilinear(g[0], g[1], H, W);
-        const T w[4] = {(1 - b.wx1) * (1 - b.wy1), b.wx1 * (1 - b.wy1), (1 - b.wx1) * b.wy1,
-                        b.wx1 * b.wy1};
+        const std::array<T, 4> w = b.weights();
         for (int ch = 0; ch < C; ++ch) {
           const T* img = image.data() + (n * C + ch) * H * W;
           T v = 0;
@@ -69,8 +74,7 @@ void GridSampleT<T>::backward(ExecContext& ctx, const TensorT<T>& dy, const Cach
       for (int64_t p = 0; p < int64_t(OH) * OW; ++p) {
         const T* g = grid.data() + (n * OH * OW + p) * 2;
         const Bilinear<T> b = bilinear(g[0], g[1], H, W);
-        const T w[4] = {(1 - b.wx1) * (1 - b.wy1), b.wx1 * (1 - b.wy1), (1 - b.wx1) * b.wy1,
-                        b.wx1 * b.wy1};
+        const std::array<T, 4> w = b.weights();
         // d w / d ix and d w / d iy for the 4 corners (00, 01, 10, 11 as (row, col)).
         const T dwx[4] = {-(1 - b.wy1), (1 - b.wy1), -b.wy1, b.wy1};
         const T dwy[4] = {-(1 - b.wx1), -b.wx1, (1 - b.wx1), b.wx1};
