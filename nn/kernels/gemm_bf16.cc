@@ -36,6 +36,17 @@ void convert_block(const float* x, int64_t ld, int64_t rows, int64_t cols, uint1
   for (int64_t r = 0; r < rows; ++r) convert_to_bf16(x + r * ld, cols, out + r * cols);
 }
 
+// An operand x (rows, cols; row stride *ld) as bf16: pre, the caller's rounded copy with the same
+// stride, else x rounded into buf (grow-only), *ld then set to its packed stride cols.
+const uint16_t* bf16_operand(const uint16_t* pre, const float* x, int64_t rows, int64_t cols,
+                             std::vector<uint16_t>* buf, int64_t* ld) {
+  if (pre) return pre;
+  if (int64_t(buf->size()) < rows * cols) buf->resize(rows * cols);
+  convert_block(x, *ld, rows, cols, buf->data());
+  *ld = cols;
+  return buf->data();
+}
+
 struct Entry {
   bool emulated = false;  // no bf16 matmul on this CPU: widen to fp32 and use gemm_fast
   dnnl::matmul prim;
@@ -138,20 +149,9 @@ void gemm_bf16(GemmBf16Workspace& ws, const GemmArgs& g, const float* a, const f
   // Stored shapes: A is (m, k), or (k, m) when transposed; B is (k, n), or (n, k).
   const int64_t a_rows = g.trans_a ? g.k : g.m, a_cols = g.trans_a ? g.m : g.k;
   const int64_t b_rows = g.trans_b ? g.n : g.k, b_cols = g.trans_b ? g.k : g.n;
-  const uint16_t* a16 = pre.a;
-  int64_t lda = g.lda;
-  if (!a16) {
-    if (int64_t(s.a.size()) < a_rows * a_cols) s.a.resize(a_rows * a_cols);
-    convert_block(a, g.lda, a_rows, a_cols, s.a.data());
-    a16 = s.a.data(), lda = a_cols;
-  }
-  const uint16_t* b16 = pre.b;
-  int64_t ldb = g.ldb;
-  if (!b16) {
-    if (int64_t(s.b.size()) < b_rows * b_cols) s.b.resize(b_rows * b_cols);
-    convert_block(b, g.ldb, b_rows, b_cols, s.b.data());
-    b16 = s.b.data(), ldb = b_cols;
-  }
+  int64_t lda = g.lda, ldb = g.ldb;
+  const uint16_t* a16 = bf16_operand(pre.a, a, a_rows, a_cols, &s.a, &lda);
+  const uint16_t* b16 = bf16_operand(pre.b, b, b_rows, b_cols, &s.b, &ldb);
   const bool accumulate = g.beta == 1.f;
   const Key key{g.m, g.n, g.k, lda, ldb, g.ldc, g.trans_a, g.trans_b, accumulate};
   auto it = s.cache.find(key);
