@@ -12,6 +12,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/error.h"
@@ -47,7 +48,34 @@ class ConfigReader {
       throw Error(str(where(), ": missing required key '", key, "'"));
     return convert<T>(key, value);
   }
+  // get() for a number that must be at least `min`; Error "<where>: key = v, expected >= min".
+  template <typename T>
+  T get_at_least(const std::string& key, const T& fallback, const std::type_identity_t<T>& min) {
+    const T value = get(key, fallback);
+    if (value < min) throw Error(str(where(), ": ", key, " = ", value, ", expected >= ", min));
+    return value;
+  }
+  // get() for a number in [lo, hi]; Error "<where>: key = v, expected lo..hi".
+  template <typename T>
+  T get_in_range(const std::string& key, const T& fallback, const std::type_identity_t<T>& lo,
+                 const std::type_identity_t<T>& hi) {
+    const T value = get(key, fallback);
+    if (value < lo || value > hi)
+      throw Error(str(where(), ": ", key, " = ", value, ", expected ", lo, "..", hi));
+    return value;
+  }
   bool has(const std::string& key) const { return node_[key].IsDefined(); }
+
+  // Runs validate(); an Error it throws is thrown again with where() in front, so that a check
+  // of the values read from this section names the file and the section.
+  template <typename Validate>
+  void check(Validate&& validate) const {
+    try {
+      validate();
+    } catch (const Error& e) {
+      throw Error(str(where(), ": ", e.what()));
+    }
+  }
 
   // A nested map. An absent section reads as empty (all defaults); a non-map is an Error.
   ConfigReader section(const std::string& key);

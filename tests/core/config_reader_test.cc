@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <string>
+
 #include "core/text_match.h"
 
 namespace transteleop {
@@ -56,6 +59,37 @@ TEST(ConfigReader, WrongTypeAndSyntaxErrorsNameTheFile) {
   EXPECT_THROW(ConfigReader::load("/nonexistent/x.yaml"), Error);
   ConfigReader r2 = ConfigReader::parse("a: 1\n", "r.yaml");
   EXPECT_THROW(r2.require<int>("b"), Error);
+}
+
+// The message text is checked whole: the dataset and import configs report range errors this way.
+void expect_error(const std::function<void()>& f, const std::string& message) {
+  try {
+    f();
+    ADD_FAILURE() << "no Error thrown, expected: " << message;
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
+TEST(ConfigReader, RangeChecksNameTheKeyAndTheBound) {
+  ConfigReader root = ConfigReader::parse("n: 0\nlevel: 10\nok: 3\n", "r.yaml");
+  expect_error([&] { root.get_at_least<int64_t>("n", 5, 1); },
+               "config 'r.yaml': n = 0, expected >= 1");
+  expect_error([&] { root.get_in_range<int>("level", 1, 0, 9); },
+               "config 'r.yaml': level = 10, expected 0..9");
+  EXPECT_EQ(root.get_at_least<int>("ok", 5, 3), 3);
+  EXPECT_EQ(root.get_in_range<int>("ok", 5, 3, 3), 3);
+  EXPECT_EQ(root.get_at_least<int>("absent", 5, 1), 5);
+  expect_error([&] { root.get_in_range<int>("absent2", -1, 0, 9); },
+               "config 'r.yaml': absent2 = -1, expected 0..9");
+}
+
+TEST(ConfigReader, CheckPrefixesTheSection) {
+  ConfigReader root = ConfigReader::parse("camera:\n  fx: 1\n", "c.yaml");
+  ConfigReader cam = root.section("camera");
+  expect_error([&] { cam.check([] { throw Error("fx must be > 100"); }); },
+               "config 'c.yaml' (section camera): fx must be > 100");
+  EXPECT_NO_THROW(cam.check([] {}));
 }
 
 }  // namespace
