@@ -241,11 +241,7 @@ PoseSamplerConfig read_pose_sampler_config(ConfigReader reader) {
     camera.finish();
   }
   reader.finish();
-  try {
-    validate_pose_sampler_config(c);
-  } catch (const Error& e) {
-    throw Error(str(reader.where(), ": ", e.what()));
-  }
+  reader.check([&] { validate_pose_sampler_config(c); });
   return c;
 }
 

@@ -18,11 +18,7 @@ ForearmCameraMount read_forearm_camera_mount(ConfigReader s) {
   m.azimuth_rad = s.get("azimuth_rad", m.azimuth_rad);
   m.roll_rad = s.get("roll_rad", m.roll_rad);
   s.finish();
-  try {
-    validate_mount(m);
-  } catch (const Error& e) {
-    throw Error(str(s.where(), ": ", e.what()));
-  }
+  s.check([&] { validate_mount(m); });
   return m;
 }
 
@@ -45,11 +41,7 @@ SensorNoiseOptions read_sensor_noise_options(ConfigReader s, bool* enabled) {
   o.hole_radius_min_px = s.get("hole_radius_min_px", o.hole_radius_min_px);
   o.hole_radius_max_px = s.get("hole_radius_max_px", o.hole_radius_max_px);
   s.finish();
-  try {
-    validate_sensor_noise(o);
-  } catch (const Error& e) {
-    throw Error(str(s.where(), ": ", e.what()));
-  }
+  s.check([&] { validate_sensor_noise(o); });
   return o;
 }
 
@@ -65,11 +57,7 @@ HandCropOptions read_hand_crop_options(ConfigReader s) {
   o.max_seeds = s.get("max_seeds", o.max_seeds);
   o.keep_only_hand = s.get("keep_only_hand", o.keep_only_hand);
   s.finish();
-  try {
-    validate_hand_crop(o);
-  } catch (const Error& e) {
-    throw Error(str(s.where(), ": ", e.what()));
-  }
+  s.check([&] { validate_hand_crop(o); });
   return o;
 }
 
@@ -80,11 +68,7 @@ KeypointCropOptions read_keypoint_crop_options(ConfigReader s) {
   o.padding_px = s.get("padding_px", o.padding_px);
   o.max_depth_mm = s.get("max_depth_mm", o.max_depth_mm);
   s.finish();
-  try {
-    validate_keypoint_crop(o);
-  } catch (const Error& e) {
-    throw Error(str(s.where(), ": ", e.what()));
-  }
+  s.check([&] { validate_keypoint_crop(o); });
   return o;
 }
 
