@@ -89,14 +89,10 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
   config.origin = origin;
   config.base_dir = base_dir;
   ConfigReader root = ConfigReader::parse(yaml_text, origin);
-  config.frames_per_shard = root.get<int64_t>("frames_per_shard", config.frames_per_shard);
-  if (config.frames_per_shard < 1)
-    throw Error(str(root.where(), ": frames_per_shard = ", config.frames_per_shard,
-                    ", expected >= 1"));
+  config.frames_per_shard =
+      root.get_at_least<int64_t>("frames_per_shard", config.frames_per_shard, 1);
   config.split = read_split_spec(root.section("split"));
-  config.deflate_level = root.get<int>("deflate_level", config.deflate_level);
-  if (config.deflate_level < 0 || config.deflate_level > 9)
-    throw Error(str(root.where(), ": deflate_level = ", config.deflate_level, ", expected 0..9"));
+  config.deflate_level = root.get_in_range<int>("deflate_level", config.deflate_level, 0, 9);
 
   ConfigReader camera = root.section("camera");
   CameraIntrinsics& k = config.camera;
@@ -109,14 +105,7 @@ BigHandImportConfig parse_bighand_import_config(const std::string& yaml_text,
   camera.finish();
   validate_intrinsics(k, camera.where());
 
-  ConfigReader robot = root.section("robot");
-  config.robot_model = resolve_config_path(base_dir, robot.get<std::string>("model", config.robot_model));
-  for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
-    config.package_paths.push_back(resolve_config_path(base_dir, p));
-  config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
-  config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
-  read_robot_render_keys(robot, &config.robot_render);
-  robot.finish();
+  read_robot_section(root.section("robot"), base_dir, &config);
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));
   human.finish();

@@ -131,21 +131,10 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
     throw Error(str(root.where(), ": samples_per_shard = ", config.samples_per_shard,
                     ", expected >= 1"));
   resolve_split(read_split_spec(root.section("split")), config.num_shards, config.split_ranges);
-  config.max_attempts = root.get<int>("max_attempts", config.max_attempts);
-  if (config.max_attempts < 1)
-    throw Error(str(root.where(), ": max_attempts = ", config.max_attempts, ", expected >= 1"));
-  config.deflate_level = root.get<int>("deflate_level", config.deflate_level);
-  if (config.deflate_level < 0 || config.deflate_level > 9)
-    throw Error(str(root.where(), ": deflate_level = ", config.deflate_level, ", expected 0..9"));
+  config.max_attempts = root.get_at_least<int>("max_attempts", config.max_attempts, 1);
+  config.deflate_level = root.get_in_range<int>("deflate_level", config.deflate_level, 0, 9);
 
-  ConfigReader robot = root.section("robot");
-  config.robot_model = resolve_config_path(base_dir, robot.get<std::string>("model", config.robot_model));
-  for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
-    config.package_paths.push_back(resolve_config_path(base_dir, p));
-  config.mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
-  config.robot_cull_back_faces = robot.get<bool>("cull_back_faces", config.robot_cull_back_faces);
-  read_robot_render_keys(robot, &config.robot_render);
-  robot.finish();
+  read_robot_section(root.section("robot"), base_dir, &config);
 
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));

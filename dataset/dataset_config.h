@@ -104,6 +104,23 @@ void read_robot_render_keys(ConfigReader& robot, RobotRenderOptions* render);
 // builtin:... specs stay as they are.
 std::string resolve_config_path(const std::string& base_dir, const std::string& path);
 
+// The whole `robot:` section of the dataset config and of the BigHand import config (both have
+// the fields robot_model, package_paths, mapping_path, robot_cull_back_faces, robot_render):
+// model, package_paths and the required mapping, resolved against base_dir; cull_back_faces;
+// the render keys (read_robot_render_keys). Unknown keys are an Error (finish()).
+template <typename Config>
+void read_robot_section(ConfigReader robot, const std::string& base_dir, Config* config) {
+  config->robot_model =
+      resolve_config_path(base_dir, robot.get<std::string>("model", config->robot_model));
+  for (const std::string& p : robot.get<std::vector<std::string>>("package_paths", {}))
+    config->package_paths.push_back(resolve_config_path(base_dir, p));
+  config->mapping_path = resolve_config_path(base_dir, robot.require<std::string>("mapping"));
+  config->robot_cull_back_faces =
+      robot.get<bool>("cull_back_faces", config->robot_cull_back_faces);
+  read_robot_render_keys(robot, &config->robot_render);
+  robot.finish();
+}
+
 // What every shard records after its config text: one comment line per input file the config
 // names whose content shapes the pairs (the hand mapping; the robot's URDF when the model is a
 // file, not builtin:; the human mesh when one is set), with its name, size and CRC-32, e.g.
