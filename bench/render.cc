@@ -31,6 +31,7 @@
 #include "render/depth_renderer.h"
 #include "render/hand_crop.h"
 #include "render/human_hand_skinning.h"
+#include "render/keypoint_crop.h"
 #include "render/kinematics.h"
 #include "render/robot_loader.h"
 #include "render/sensor_noise.h"

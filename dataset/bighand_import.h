@@ -42,6 +42,7 @@
 #include "dataset/shard_runner.h"
 #include "render/camera.h"
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 
 namespace transteleop {
 

@@ -38,6 +38,7 @@
 #include "dataset/robot_view.h"
 #include "dataset/shard_runner.h"
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 #include "render/sensor_noise.h"
 
 namespace transteleop {

@@ -26,6 +26,7 @@
 #include "render/camera.h"
 #include "render/depth_renderer.h"
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 #include "render/kinematics.h"
 #include "render/robot_model.h"
 

@@ -12,6 +12,7 @@
 #include "core/config_reader.h"
 #include "render/camera.h"
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 #include "render/sensor_noise.h"
 
 namespace transteleop {

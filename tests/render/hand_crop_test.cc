@@ -1,4 +1,5 @@
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 
 #include <gtest/gtest.h>
 

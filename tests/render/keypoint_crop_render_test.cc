@@ -9,6 +9,7 @@
 #include "render/camera.h"
 #include "render/depth_renderer.h"
 #include "render/hand_crop.h"
+#include "render/keypoint_crop.h"
 #include "render/kinematics.h"
 #include "render/primitive_meshes.h"
 #include "render/robot_loader.h"
