@@ -11,7 +11,9 @@ scripts/setup.sh
 (cd build && ctest --output-on-failure -j2)
 if ((asan)); then
   scripts/setup.sh --asan
-  # The PyTorch whole-network check runs once, in the Release build above (it is slow and
-  # exercises no code the other tests under ASan do not).
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" ctest --output-on-failure -j2 -E TransteleopTorchTest)
+  # The checks against PyTorch (*TorchTest: Adam, the compact and paper networks, GANteleop) run
+  # once, in the Release build above: they are slow, exercise no code the other tests under ASan
+  # do not, and their bounds are set on the Release build's rounding (the sanitizer build's -O1
+  # rounds differently, which the near-zero gradients of the GANteleop check measure).
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" ctest --output-on-failure -j2 -E TorchTest)
 fi
