@@ -53,8 +53,12 @@ void check_gradients(int in_channels) {
   Rng rng(2 + in_channels);
   const Shape x_shape{3, in_channels, 16, 16};
   ASSERT_EQ(d.forward(ctx, testing::random_tensor(x_shape, &rng)).shape(), (Shape{3, 1, 2, 2}));
-  auto lc =
-      testing::net_case("PatchDiscriminator(in " + std::to_string(in_channels) + ")", d, x_shape);
+  // Appended, not concatenated: GCC 12 at -O3 with the PCH reports a false -Warray-bounds on
+  // `"literal" + std::to_string(n) + ")"` here.
+  std::string name = "PatchDiscriminator(in ";
+  name += std::to_string(in_channels);
+  name += ')';
+  auto lc = testing::net_case(name, d, x_shape);
   testing::check_layer_gradients(lc, ctx, &rng, 200);
 }
 
