@@ -26,6 +26,7 @@ struct Stn {
   std::vector<ParamRef> params();
   std::vector<ParamRef> buffers() { return {}; }  // none (no batch norm)
   const Tensor& theta() const { return theta_; }  // (N, 6)
+  const Tensor& output() const { return out_; }   // the warped input of the last forward
   // The usual start (the release does not do it): last FC weights 0, bias = identity.
   void init_identity();
 

@@ -67,6 +67,8 @@ class TransteleopNet {
   std::vector<ParamRef> buffers();  // BN running statistics
   int64_t num_params();
   const TransteleopConfig& config() const { return config_; }  // widths resolved
+  // The STN-warped input of the last forward (N, 1, S, S), or null without the STN.
+  const Tensor* warped_input() const { return stn_ ? &stn_->output() : nullptr; }
 
  private:
   template <typename Get>

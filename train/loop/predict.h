@@ -36,6 +36,7 @@ struct SplitPredictions {
   std::string model_kind;  // "transteleop", "robotonly", "teachnet", "ganteleop"
   int64_t global_step = 0;
   std::string data_dir, split;
+  std::string data_fingerprint;  // split_fingerprint() of the data scored
   int64_t frames = 0;
   int joints = 22;                   // docs/paper_facts.md §3 order
   std::vector<std::string> joint_names;  // (22)
@@ -50,5 +51,13 @@ struct SplitPredictions {
 
 // Throws Error naming the checkpoint or the data directory for bad input.
 SplitPredictions predict_split(const PredictOptions& options);
+
+// A short digest (hex) of which samples a split holds, in which order, with which contents
+// (the shards' stored per-sample CRCs): equal digests mean the same frames. Cheap: reads the
+// shards' attributes and checksums only. Error naming the directory as PairDataset does.
+std::string split_fingerprint(const std::string& data_dir, const std::string& split);
+
+// The CRC-32 (hex) of a whole file, e.g. a checkpoint. Error naming the file if unreadable.
+std::string file_digest(const std::string& path);
 
 }  // namespace transteleop

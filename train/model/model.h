@@ -45,6 +45,15 @@ class Model {
   // ctx.training = false for validation). Reads batch.human, or batch.robot for Robotonly.
   virtual const Tensor& predict_joints(ExecContext& ctx, const Batch& batch) = 0;
 
+  // The images of the last predict_joints call, each (N, 1, S, S) in [-1, 1], or null where the
+  // model makes none: the generated robot image (no decoder: Robotonly, TeachNet) and the STN's
+  // warped input (no STN). Valid until the model's next call.
+  struct PredictedImages {
+    const Tensor* generated = nullptr;
+    const Tensor* warped_input = nullptr;
+  };
+  virtual PredictedImages last_images() const { return {}; }
+
   // Every parameter (unique names) and buffer (BN running statistics), in a fixed order.
   virtual std::vector<ParamRef> params() = 0;
   virtual std::vector<ParamRef> buffers() = 0;

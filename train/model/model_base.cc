@@ -33,7 +33,9 @@ const Tensor& ModelBase::predict_radians(ExecContext& ctx, TransteleopNet& net,
                                          const Tensor& image) {
   // Dropout draws only in training mode; a fresh Rng keeps a training-mode call repeatable.
   Rng unused(0);
-  return radians(*net.forward(ctx, image, &unused).joints);
+  const TransteleopNet::Outputs out = net.forward(ctx, image, &unused);
+  last_images_ = {out.image, net.warped_input()};
+  return radians(*out.joints);
 }
 
 double ModelBase::joint_rad(const Tensor& out, const Batch& batch) {

@@ -21,6 +21,8 @@ class ModelBase : public Model {
   // Every optimizer's parameters, in optimizer order (GANteleop: gen.*, then disc.*).
   std::vector<ParamRef> params() override;
   std::vector<Optimizer*> optimizers() override;
+  // The images of the last predict_radians (TeachNet, which does not use it, has none).
+  PredictedImages last_images() const override { return last_images_; }
 
  protected:
   explicit ModelBase(const ModelConfig& config);
@@ -42,6 +44,7 @@ class ModelBase : public Model {
   const ModelConfig config_;
   const JointOutputMap joint_map_;
   Tensor theta_;  // (N, J) rad
+  PredictedImages last_images_;
 
  private:
   std::vector<std::unique_ptr<Optimizer>> optimizers_;

@@ -418,31 +418,85 @@ INSTANTIATE_TEST_SUITE_P(AllKinds, TrainerKindsTest,
 }  // namespace
 }  // namespace transteleop
 
-#include "train/loop/evaluate.h"
+#include "train/data/pair_dataset.h"
+#include "train/loop/predict.h"
 
 namespace transteleop {
 namespace {
 
-// `transteleop evaluate` rebuilds the model from the checkpoint's stored config and scores it:
-// on the validation split, best.ckpt scores exactly the best validation error the loop logged.
-TEST(EvaluateTest, BestCheckpointScoresTheLoggedBestValidationError) {
-  const RunSetup s = make_setup("evaluate_best", 3);
+// predict_split rebuilds the model from the checkpoint's stored config and runs it on a split:
+// on the validation split, best.ckpt's predictions score exactly the best validation error the
+// loop logged; the gallery images and the per-frame image error agree with each other.
+TEST(PredictSplitTest, BestCheckpointReproducesTheLoggedValidationError) {
+  const RunSetup s = make_setup("predict_best", 3);
   const TrainRunResult r = train(s, "run", false);
-  EvaluateOptions o;
+  PredictOptions o;
   o.checkpoint = s.dir + "/run/best.ckpt";
   o.data_dir = s.data;
   o.split = "val";
   o.threads = 1;
-  const EvaluateResult e = evaluate_checkpoint(o);
-  EXPECT_EQ(e.frames, 8);
-  EXPECT_NEAR(e.mean_abs_error_rad, r.best_val_error_rad, 1e-9);
-  ASSERT_EQ(e.joint_mean_abs_error_rad.size(), 22u);
-  double mean = 0;
-  for (double v : e.joint_mean_abs_error_rad) mean += v / 22;
-  EXPECT_NEAR(mean, e.mean_abs_error_rad, 1e-9);
-  EXPECT_EQ(e.joint_names.front(), "rh_FFJ4");
+  o.gallery_frames = {5, 1};
+  int64_t last_done = 0;
+  o.progress = [&](int64_t done, int64_t all) {
+    EXPECT_GT(done, last_done);
+    EXPECT_EQ(all, 8);
+    last_done = done;
+  };
+  const SplitPredictions p = predict_split(o);
+  EXPECT_EQ(last_done, 8);
+  EXPECT_EQ(p.model_kind, "transteleop");
+  EXPECT_EQ(p.frames, 8);
+  ASSERT_EQ(p.predicted.size(), 8u * 22);
+  ASSERT_EQ(p.truth.size(), 8u * 22);
+  EXPECT_EQ(p.joint_names.front(), "rh_FFJ4");
+  double sum = 0;
+  for (size_t i = 0; i < p.predicted.size(); ++i) sum += std::abs(double(p.predicted[i]) - p.truth[i]);
+  EXPECT_NEAR(sum / double(p.predicted.size()), r.best_val_error_rad, 1e-9);
+
+  // The truth is the dataset's, in split order.
+  PairDatasetOptions dopt;
+  dopt.split = "val";
+  PairDataset data(s.data, dopt);
+  Pair scratch;
+  for (int64_t f = 0; f < 8; ++f) {
+    const SampleView v = data.sample(f, &scratch);
+    for (int j = 0; j < 22; ++j) ASSERT_EQ(p.truth[size_t(f * 22 + j)], v.joints_rad[j]) << f;
+  }
+
+  ASSERT_EQ(p.image_error_mm.size(), 8u);
+  ASSERT_EQ(p.gallery.size(), 2u);
+  EXPECT_EQ(p.gallery[0].frame, 1);
+  EXPECT_EQ(p.gallery[1].frame, 5);
+  for (const GalleryFrame& g : p.gallery) {
+    ASSERT_EQ(g.human.size(), 96u * 96);
+    ASSERT_EQ(g.warped_human.size(), 96u * 96);  // the tiny config has the STN
+    ASSERT_EQ(g.generated_robot.size(), 96u * 96);
+    const SampleView v = data.sample(g.frame, &scratch);
+    ASSERT_TRUE(std::equal(g.true_robot.begin(), g.true_robot.end(), v.robot));
+    ASSERT_TRUE(std::equal(g.human.begin(), g.human.end(), v.human));
+    double e = 0;
+    int64_t n = 0;
+    for (size_t i = 0; i < g.true_robot.size(); ++i)
+      if (g.true_robot[i] < 1) {
+        e += std::abs(double(g.generated_robot[i]) - g.true_robot[i]);
+        ++n;
+      }
+    ASSERT_GT(n, 0);
+    EXPECT_NEAR(p.image_error_mm[size_t(g.frame)], 125.0 * e / double(n), 1e-9);
+  }
+
+  EXPECT_EQ(p.data_fingerprint, split_fingerprint(s.data, "val"));
+  EXPECT_NE(p.data_fingerprint, split_fingerprint(s.data, "train"));
+  // CRC-32 check value of "123456789".
+  EXPECT_EQ(file_digest(write_file(s.dir + "/check.txt", "123456789")), "cbf43926");
+  EXPECT_THROW(file_digest(s.dir + "/missing"), Error);
+
+  o.gallery_frames = {8};
+  EXPECT_NE(error_of([&] { predict_split(o); }).find("gallery frame 8 is outside the val split"),
+            std::string::npos);
+  o.gallery_frames = {};
   o.split = "test";  // the tiny dataset has none
-  EXPECT_THROW(evaluate_checkpoint(o), Error);
+  EXPECT_THROW(predict_split(o), Error);
 }
 
 }  // namespace
