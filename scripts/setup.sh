@@ -32,6 +32,7 @@ packages=(
   libeigen3-dev libceres-dev libassimp-dev libosmesa6-dev liburdfdom-dev liburdfdom-headers-dev
   libyaml-cpp-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev libopenblas-dev libopenmpi-dev openmpi-bin
+  libplplot-dev plplot-driver-cairo fonts-dejavu-core chromium
   python3-torch python3-numpy python3-h5py
 )
 missing=()
