@@ -24,6 +24,11 @@ void ArgParser::repeated(const std::string& name, const std::string& value_name,
                          const std::string& help) {
   specs_.push_back({name, value_name, help, "", Spec::kRepeated});
 }
+
+void ArgParser::multi(const std::string& name, const std::string& value_name, const std::string& help) {
+  specs_.push_back({name, value_name, help, "", Spec::kMulti});
+}
+
 void ArgParser::flag(const std::string& name, const std::string& help) {
   specs_.push_back({name, "", help, "", Spec::kFlag});
 }
@@ -64,6 +69,13 @@ bool ArgParser::parse(int argc, char** argv) {
           exit_code_ = 0;
           return false;
         }
+        continue;
+      }
+      if (spec->kind == Spec::kMulti && !has_value) {
+        const size_t before = values_[name].size();
+        while (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) values_[name].push_back(argv[++i]);
+        if (values_[name].size() == before)
+          return usage_error("option '--" + name + "' needs one or more values " + spec->value_name);
         continue;
       }
       if (!has_value) {
@@ -145,6 +157,7 @@ std::string ArgParser::help_text() const {
     os << "  --" << s.name;
     if (s.kind != Spec::kFlag) os << " " << s.value_name;
     if (s.kind == Spec::kRepeated) os << " (repeatable)";
+    if (s.kind == Spec::kMulti) os << " (one or more)";
     os << "\n      " << s.help;
     if (!s.default_value.empty()) os << " [default: " << s.default_value << "]";
     os << "\n";

@@ -23,6 +23,9 @@ class ArgParser {
   void option(const std::string& name, const std::string& value_name, const std::string& help,
               const std::string& default_value = "");
   void repeated(const std::string& name, const std::string& value_name, const std::string& help);
+  // An option followed by one or more values: `--runs A B C` (the values end at the next
+  // argument that starts with "--"); also repeatable. Read with all().
+  void multi(const std::string& name, const std::string& value_name, const std::string& help);
   void flag(const std::string& name, const std::string& help);
   // Free text printed after the options in --help (examples, notes).
   void epilog(const std::string& text) { epilog_ = text; }
@@ -45,7 +48,7 @@ class ArgParser {
  private:
   struct Spec {
     std::string name, value_name, help, default_value;
-    enum Kind { kOption, kRepeated, kFlag } kind;
+    enum Kind { kOption, kRepeated, kMulti, kFlag } kind;
   };
   struct Positional {
     std::string name, help;

@@ -9,5 +9,6 @@ int run_render_command(int argc, char** argv);  // transteleop render ...       
 int run_dataset_command(int argc, char** argv); // transteleop dataset ...      (cmd_dataset.cc)
 int run_train_command(int argc, char** argv);   // transteleop train ...        (cmd_train.cc)
 int run_evaluate_command(int argc, char** argv); // transteleop evaluate ...   (cmd_evaluate.cc)
+int run_ablate_command(int argc, char** argv);   // transteleop ablate ...     (cmd_ablate.cc)
 
 }  // namespace transteleop

@@ -20,8 +20,10 @@ struct Subcommand {
 const Subcommand kSubcommands[] = {
     {"dataset", "make, import and inspect paired human/robot HDF5 shards (generate, inspect, import-bighand)",
      transteleop::run_dataset_command},
-    {"evaluate", "score a trained checkpoint's joint predictions on a dataset split",
+    {"evaluate", "score trained runs on a dataset split and write the comparison report",
      transteleop::run_evaluate_command},
+    {"ablate", "train, score and compare the paper's methods as one resumable job",
+     transteleop::run_ablate_command},
     {"model", "inspect a robot model: 'model info MODEL' prints joints, limits and link poses",
      transteleop::run_model_command},
     {"render", "render a robot or human hand at given joints to depth PNGs (full frame and crop)",

@@ -22,6 +22,22 @@ TEST(ArgParser, ParsesOptionsFlagsAndPositionals) {
   EXPECT_TRUE(p.flag_set("strict"));
 }
 
+TEST(ArgParser, MultiValueOptionTakesValuesUpToTheNextOption) {
+  ArgParser p("transteleop x", "test");
+  p.multi("runs", "RUN...", "r");
+  p.option("out", "DIR", "o");
+  const char* argv[] = {"--runs", "a", "b", "c", "--out", "r", "--runs", "d"};
+  ASSERT_TRUE(p.parse(8, const_cast<char**>(argv)));
+  EXPECT_EQ(p.all("runs"), (std::vector<std::string>{"a", "b", "c", "d"}));
+  EXPECT_EQ(p.get("out"), "r");
+  ArgParser q("transteleop x", "test");
+  q.multi("runs", "RUN...", "r");
+  q.option("out", "DIR", "o");
+  const char* empty[] = {"--runs", "--out", "r"};
+  EXPECT_FALSE(q.parse(3, const_cast<char**>(empty)));
+  EXPECT_EQ(q.exit_code(), 2);
+}
+
 TEST(ArgParser, RejectsUnknownOptionsAndMissingArguments) {
   ArgParser p("transteleop x", "test");
   p.positional("MODEL", "m");
