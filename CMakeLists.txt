@@ -71,6 +71,7 @@ add_subdirectory(render)
 add_subdirectory(nn)
 add_subdirectory(dataset)
 add_subdirectory(train)
+add_subdirectory(eval)
 add_subdirectory(cli)
 
 enable_testing()

@@ -26,8 +26,8 @@ struct Interval {
 void bootstrap_indices(int64_t frames, uint64_t seed, int b, std::vector<int32_t>* indices);
 
 // For each column (frames values each, all the same length), the interval of its mean.
-std::vector<Interval> bootstrap_mean_intervals(const std::vector<const std::vector<double>*>& columns,
-                                               const BootstrapOptions& options);
+std::vector<Interval> bootstrap_mean_intervals(
+    const std::vector<const std::vector<double>*>& columns, const BootstrapOptions& options);
 
 // For a cumulative curve: bin[i] is the first threshold index at which frame i counts (the
 // curve's point p is the fraction of frames with bin <= p; bin = points: never). The interval of

@@ -30,6 +30,7 @@ tt_test_binary(dataset_tests dataset tt_dataset tt_cli)
 add_dependencies(dataset_tests transteleop)
 tt_test_binary(train_tests train tt_train)
 add_dependencies(train_tests transteleop)
+tt_test_binary(eval_tests eval tt_eval)
 tt_test_binary(cli_tests cli tt_cli)
 
 
