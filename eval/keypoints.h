@@ -42,9 +42,9 @@ class KeypointModel {
 
 // Errors of predicted keypoints against true ones, mm.
 struct KeypointErrors {
-  double max_axis_mm = 0;       // max over keypoints and x, y, z of |pred - true|
-  double max_euclidean_mm = 0;  // max over keypoints of |pred - true|
-  double mean_euclidean_mm = 0; // mean over keypoints of |pred - true|
+  double max_axis_mm = 0;        // max over keypoints and x, y, z of |pred - true|
+  double max_euclidean_mm = 0;   // max over keypoints of |pred - true|
+  double mean_euclidean_mm = 0;  // mean over keypoints of |pred - true|
 };
 KeypointErrors keypoint_errors(const Keypoints& predicted, const Keypoints& truth);
 
