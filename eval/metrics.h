@@ -30,8 +30,9 @@ struct Metric {
 
 // A cumulative error curve: fraction[i] = the fraction of frames whose error is < threshold[i].
 struct Curve {
-  std::string name;  // "max_joint_17", "max_joint_22", "max_keypoint_axis", "max_keypoint_euclidean"
-  std::string unit;  // of the thresholds: "rad" or "mm"
+  std::string
+      name;  // "max_joint_17", "max_joint_22", "max_keypoint_axis", "max_keypoint_euclidean"
+  std::string unit;                 // of the thresholds: "rad" or "mm"
   std::vector<double> threshold;    // (points) ascending, from 0 to the range's end
   std::vector<double> fraction;     // (points) in [0, 1]
   std::vector<double> fraction_lo;  // (points) bootstrap interval of each point
@@ -43,9 +44,9 @@ struct Curve {
 };
 
 struct MetricsOptions {
-  int curve_points = 41;                  // thresholds 0, step, ..., range end (step 0.01 rad)
-  double joint_range_rad = 0.4;           // curve (a)
-  double keypoint_range_mm = 20.0;        // curve (b)
+  int curve_points = 41;            // thresholds 0, step, ..., range end (step 0.01 rad)
+  double joint_range_rad = 0.4;     // curve (a)
+  double keypoint_range_mm = 20.0;  // curve (b)
   std::vector<double> joint_fraction_thresholds_rad = {0.1, 0.2, 0.3};  // rows frac_..._below_
   std::string robot = "builtin:shadow_e_right";  // whose forward kinematics (b) uses
   BootstrapOptions bootstrap;
@@ -54,14 +55,14 @@ struct MetricsOptions {
 // What one frame contributes; every metric is a mean of one of these columns over frames.
 struct FrameErrors {
   int64_t frames = 0;
-  std::vector<std::string> joint_names;      // (22) "FFJ4" ... "THJ1", docs/paper_facts.md §3
-  std::vector<double> abs_joint_error_rad;   // (frames, 22) |pred - true|
-  std::vector<double> max_joint_error_17_rad;         // (frames)
-  std::vector<double> max_joint_error_22_rad;         // (frames)
-  std::vector<double> max_keypoint_axis_error_mm;     // (frames)
-  std::vector<double> max_keypoint_error_mm;          // (frames) Euclidean, max over keypoints
-  std::vector<double> mean_keypoint_error_mm;         // (frames) Euclidean, mean over keypoints
-  std::vector<double> image_error_mm;                 // (frames) or empty: no decoder
+  std::vector<std::string> joint_names;        // (22) "FFJ4" ... "THJ1", docs/paper_facts.md §3
+  std::vector<double> abs_joint_error_rad;     // (frames, 22) |pred - true|
+  std::vector<double> max_joint_error_17_rad;  // (frames)
+  std::vector<double> max_joint_error_22_rad;  // (frames)
+  std::vector<double> max_keypoint_axis_error_mm;  // (frames)
+  std::vector<double> max_keypoint_error_mm;       // (frames) Euclidean, max over keypoints
+  std::vector<double> mean_keypoint_error_mm;      // (frames) Euclidean, mean over keypoints
+  std::vector<double> image_error_mm;              // (frames) or empty: no decoder
 };
 
 // All of one run's numbers. The figures plot the four curves and the per-joint bars of several
@@ -71,8 +72,8 @@ struct RunMetrics {
   std::string checkpoint, model_kind, data_dir, split;
   int64_t global_step = 0;
   int64_t frames = 0;
-  Curve max_joint_17, max_joint_22;                  // (a)
-  Curve max_keypoint_axis, max_keypoint_euclidean;   // (b)
+  Curve max_joint_17, max_joint_22;                 // (a)
+  Curve max_keypoint_axis, max_keypoint_euclidean;  // (b)
   // (c): (22) in docs/paper_facts.md §3 order, names "FFJ4" ...; paper_joint[j] is true for the
   // 17 joints of the paper's bars (paper_joint_indices()).
   std::vector<std::string> joint_names;
@@ -92,7 +93,11 @@ std::vector<int> paper_joint_indices();
 
 // Checks the predictions (Error naming the field, the expected and the found size, or the frame
 // and joint of a non-finite value) and computes every frame's errors.
-FrameErrors compute_frame_errors(const SplitPredictions& predictions, const MetricsOptions& options = {});
+FrameErrors compute_frame_errors(const SplitPredictions& predictions,
+                                 const MetricsOptions& options = {});
+
+// Fills max_joint_error_17_rad and max_joint_error_22_rad from abs_joint_error_rad.
+void recompute_max_joint_errors(FrameErrors* errors);
 
 // The curves, bars and scalars of one run, with bootstrap intervals.
 RunMetrics summarize_metrics(const FrameErrors& errors, const MetricsOptions& options = {});
@@ -101,7 +106,8 @@ RunMetrics summarize_metrics(const FrameErrors& errors, const MetricsOptions& op
 RunMetrics compute_metrics(const SplitPredictions& predictions, const MetricsOptions& options = {});
 
 // The names of the scalar metrics for these errors, in RunMetrics::metrics order.
-std::vector<std::string> metric_names(const FrameErrors& errors, const MetricsOptions& options = {});
+std::vector<std::string> metric_names(const FrameErrors& errors,
+                                      const MetricsOptions& options = {});
 
 // The per-frame column whose mean over frames is metric `name` (Error for an unknown name).
 std::vector<double> metric_column(const FrameErrors& errors, const std::string& name,
