@@ -6,12 +6,16 @@ include(GoogleTest)
 # nn_tests link no render/, dataset/ or train/ code.
 function(tt_test_binary name folder)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  # core/plot/ links PLplot (tt_plot) and has its own binary, so core_tests stays on tt_core.
+  if(folder STREQUAL "core")
+    list(FILTER sources EXCLUDE REGEX "/core/plot/")
+  endif()
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARGN} tt_warnings GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     TT_SHARED_DIR="${TT_SHARED_DIR}" TT_ASSET_CACHE="${TT_ASSET_CACHE}"
     TT_CLI_BINARY="${CMAKE_BINARY_DIR}/bin/transteleop" TT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  if(name MATCHES "^(core|nn)_tests$")
+  if(name MATCHES "^(core|plot|nn)_tests$")
     tt_precompile_std(${name} <gtest/gtest.h>)
   else()
     tt_precompile(${name} <gtest/gtest.h>)
@@ -20,6 +24,7 @@ function(tt_test_binary name folder)
 endfunction()
 
 tt_test_binary(core_tests core tt_core)
+tt_test_binary(plot_tests core/plot tt_plot tt_opencv)  # OpenCV reads the PNGs back
 tt_test_binary(nn_tests nn tt_nn)
 # Whether the kernels were built for this CPU (-march=native): the one test that checks it.
 set_source_files_properties(nn/kernels/native_build_test.cc
