@@ -30,8 +30,8 @@ struct Metric {
 
 // A cumulative error curve: fraction[i] = the fraction of frames whose error is < threshold[i].
 struct Curve {
-  std::string
-      name;  // "max_joint_17", "max_joint_22", "max_keypoint_axis", "max_keypoint_euclidean"
+  // "max_joint_17", "max_joint_22", "max_keypoint_axis", "max_keypoint_euclidean"
+  std::string name;
   std::string unit;                 // of the thresholds: "rad" or "mm"
   std::vector<double> threshold;    // (points) ascending, from 0 to the range's end
   std::vector<double> fraction;     // (points) in [0, 1]
