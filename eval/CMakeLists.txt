@@ -5,4 +5,4 @@ file(GLOB_RECURSE TT_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(tt_eval STATIC ${TT_EVAL_SOURCES})
 target_include_directories(tt_eval PUBLIC ${CMAKE_SOURCE_DIR})
 tt_precompile(tt_eval)
-target_link_libraries(tt_eval PUBLIC tt_train tt_render tt_core Eigen3::Eigen PRIVATE tt_warnings)
+target_link_libraries(tt_eval PUBLIC tt_train tt_dataset tt_plot tt_render tt_core Eigen3::Eigen PRIVATE tt_warnings)

@@ -125,7 +125,11 @@ std::string ReportDoc::markdown() const {
       case ReportBlock::Kind::kTable:
         for (size_t r = 0; r < b.rows.size(); ++r) {
           s += "|";
-          for (const std::string& c : b.rows[r]) s += " " + md_cell(c) + " |";
+          for (const std::string& c : b.rows[r]) {
+            s += ' ';
+            s += md_cell(c);
+            s += " |";
+          }
           s += "\n";
           if (r == 0) {
             s += "|";
@@ -160,8 +164,14 @@ std::string ReportDoc::html(const std::string& folder) const {
   for (const ReportBlock& b : blocks_) {
     switch (b.kind) {
       case ReportBlock::Kind::kHeading: {
-        const std::string tag = "h" + std::to_string(b.level);
-        s += "<" + tag + ">" + inline_html(b.text) + "</" + tag + ">\n";
+        const std::string tag(1, char('0' + b.level));
+        s += "<h";
+        s += tag;
+        s += '>';
+        s += inline_html(b.text);
+        s += "</h";
+        s += tag;
+        s += ">\n";
         break;
       }
       case ReportBlock::Kind::kParagraph:

@@ -27,10 +27,10 @@ void write_gallery(const std::string& path, const SplitPredictions& p) {
   plot::ImageGrid grid;
   grid.title = p.model_kind + " at step " + std::to_string(p.global_step);
   const bool warped = !p.gallery.front().warped_human.empty();
-  grid.column_titles = {"human input"};
-  if (warped) grid.column_titles.push_back("STN-warped input");
-  grid.column_titles.push_back("generated robot image");
-  grid.column_titles.push_back("ground-truth robot image");
+  grid.column_titles = {"input"};
+  if (warped) grid.column_titles.push_back("STN-warped");
+  grid.column_titles.push_back("generated");
+  grid.column_titles.push_back("ground truth");
   for (const GalleryFrame& f : p.gallery) {
     plot::ImageGridRow row;
     row.label = p.split + " frame " + std::to_string(f.frame);
@@ -40,7 +40,7 @@ void write_gallery(const std::string& path, const SplitPredictions& p) {
     row.images.push_back(grid_image(f.true_robot));
     grid.rows.push_back(std::move(row));
   }
-  grid.cell_px = 144;
+  grid.cell_px = 160;
   plot::write_image_grid(path, grid);
 }
 
