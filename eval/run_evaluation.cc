@@ -104,7 +104,7 @@ RunEvaluation evaluate_run(const RunEvaluationOptions& o) {
 
   std::string entry;
   if (!o.cache_dir.empty()) {
-    entry = (fs::path(o.cache_dir) / (file_digest(r.checkpoint) + "-" +
+    entry = (fs::path(o.cache_dir) / (checkpoint_digest(r.checkpoint) + "-" +
                                       split_fingerprint(o.data_dir, o.split)))
                 .string();
     if (!o.read_cache) fs::remove_all(entry);

@@ -4,7 +4,7 @@
 // data reads its per-frame errors back instead of running the model, and adding a run to a
 // report evaluates only that run.
 //
-//   CACHE/<checkpoint crc>-<data fingerprint>/
+//   CACHE/<checkpoint size>-<checkpoint crc>-<data fingerprint>/
 //     frame_errors.csv   eval/metrics.h write_frame_errors_csv (all the metrics need)
 //     run.txt            model kind, global step, checkpoint path, data directory, split
 //     gallery.png        the gallery figure (models with a decoder)

@@ -57,16 +57,19 @@ std::string split_fingerprint(const std::string& data_dir, const std::string& sp
   return hex32(crc32_update(0, reinterpret_cast<const uint8_t*>(f.data()), f.size()));
 }
 
-std::string file_digest(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(str("'", path, "': cannot open"));
-  uint32_t crc = 0;
-  std::vector<char> buf(1 << 20);
-  while (in) {
-    in.read(buf.data(), std::streamsize(buf.size()));
-    crc = crc32_update(crc, reinterpret_cast<const uint8_t*>(buf.data()), size_t(in.gcount()));
-  }
-  return hex32(crc);
+std::string checkpoint_digest(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw Error(str("checkpoint '", path, "': cannot open"));
+  const std::streamoff size = in.tellg();
+  if (size < 4) throw Error(str("checkpoint '", path, "': ", size, " bytes, too short to be one"));
+  uint8_t b[4];
+  in.seekg(size - 4);
+  in.read(reinterpret_cast<char*>(b), 4);
+  if (!in) throw Error(str("checkpoint '", path, "': cannot read its last 4 bytes"));
+  const uint32_t stored = uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%llx-%08x", static_cast<unsigned long long>(size), stored);
+  return buf;
 }
 
 SplitPredictions predict_split(const PredictOptions& o) {

@@ -57,7 +57,10 @@ SplitPredictions predict_split(const PredictOptions& options);
 // shards' attributes and checksums only. Error naming the directory as PairDataset does.
 std::string split_fingerprint(const std::string& data_dir, const std::string& split);
 
-// The CRC-32 (hex) of a whole file, e.g. a checkpoint. Error naming the file if unreadable.
-std::string file_digest(const std::string& path);
+// A checkpoint's identity, without reading it whole: its size and the CRC-32 of its contents
+// that it stores in its last 4 bytes (train/loop/checkpoint.h), as "<size hex>-<crc hex>". (The
+// CRC-32 of the whole file would not do: a message followed by its own CRC-32 always has the
+// same CRC-32.) Error naming the file if it cannot be read or is shorter than 4 bytes.
+std::string checkpoint_digest(const std::string& path);
 
 }  // namespace transteleop

@@ -487,9 +487,11 @@ TEST(PredictSplitTest, BestCheckpointReproducesTheLoggedValidationError) {
 
   EXPECT_EQ(p.data_fingerprint, split_fingerprint(s.data, "val"));
   EXPECT_NE(p.data_fingerprint, split_fingerprint(s.data, "train"));
-  // CRC-32 check value of "123456789".
-  EXPECT_EQ(file_digest(write_file(s.dir + "/check.txt", "123456789")), "cbf43926");
-  EXPECT_THROW(file_digest(s.dir + "/missing"), Error);
+  // The size (12 = 0xc) and the trailer read as a little-endian CRC-32 (read, not checked).
+  EXPECT_EQ(checkpoint_digest(write_file(s.dir + "/check.bin", std::string("abcdefgh\x26\x39\xf4\xcb", 12))),
+            "c-cbf43926");
+  EXPECT_THROW(checkpoint_digest(s.dir + "/missing"), Error);
+  EXPECT_THROW(checkpoint_digest(write_file(s.dir + "/short.bin", "ab")), Error);
 
   o.gallery_frames = {8};
   EXPECT_NE(error_of([&] { predict_split(o); }).find("gallery frame 8 is outside the val split"),
