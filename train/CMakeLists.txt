@@ -7,7 +7,7 @@ target_include_directories(tt_train PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(tt_train PRIVATE -fno-math-errno -fno-trapping-math)
 tt_precompile(tt_train)
 target_link_libraries(tt_train PUBLIC tt_nn tt_dataset tt_render tt_core Eigen3::Eigen Threads::Threads
-                      PRIVATE tt_warnings)
+                      PRIVATE tt_plot tt_warnings)
 # OpenMPI (Debian libopenmpi-dev) for data-parallel training (train/loop/mpi_collective.cc).
 find_package(MPI REQUIRED COMPONENTS C)
 target_link_libraries(tt_train PRIVATE MPI::MPI_C)

@@ -46,6 +46,7 @@ void write_run_curve(const RunLog& log, const std::string& model_kind, const std
     t.y.push_back(r[3]);
   }
   val_panel.series = {v, t};
+  val_panel.y_label = "error (rad), loss (log scale)";
   write_curve_png(path, {train_panel, val_panel});
 }
 
