@@ -221,7 +221,7 @@ Page current_page() {
 }
 
 // A rough width of `text` in characters' heights (PLplot has no public text-extent query).
-double text_width_chars(const std::string& text) { return 0.62 * double(text.size()); }
+double text_width_chars(const std::string& text) { return 0.7 * double(text.size()); }
 
 // The legend's layout: as many columns as fit the box width, then rows.
 struct LegendLayout {
@@ -355,7 +355,7 @@ void draw_line_plot(const LinePlot& p) {
   const double ystep = p.log_y ? 0.0 : tick_step(y0, y1, false);
   const char* y_log = p.log_y ? "l" : "";
   plcol0(kGrid);
-  plbox("g", xstep, xsub, str("g", y_log).c_str(), ystep, 0);
+  plbox("g", xstep, xsub, str("g", p.log_y ? "hl" : "").c_str(), ystep, 0);
   for (size_t k = 0; k < p.series.size(); ++k) {
     const LineSeries& s = p.series[k];
     if (s.lower.empty()) continue;
@@ -454,11 +454,28 @@ void draw_bar_plot(const BarPlot& p) {
 
 // ---- image grids -------------------------------------------------------------------------
 
-constexpr int kGridLeft = 170, kGridTop = 72, kGridBottom = 34, kGridGap = 6;
+constexpr int kGridTop = 72, kGridBottom = 34, kGridGap = 6;
 constexpr int kGridMinWidth = 420;  // room for the key below the cells
+
+// Where the cells go: a left margin wide enough for the row labels, columns wide enough for
+// their titles (a crop narrower than its title is centred in its column).
+struct GridLayout {
+  int left_px, column_px, cell_px;
+  PngSize size;
+};
+GridLayout grid_layout(const ImageGrid& g) {
+  auto text_px = [](const std::string& s) { return int(std::ceil(text_width_chars(s) * kTextHeightPx)); };
+  GridLayout l{100, g.cell_px, g.cell_px, {}};
+  for (const ImageGridRow& r : g.rows) l.left_px = std::max(l.left_px, text_px(r.label) + 24);
+  for (const std::string& t : g.column_titles) l.column_px = std::max(l.column_px, text_px(t) + 4);
+  const int cols = int(g.column_titles.size()), rows = int(g.rows.size());
+  l.size = {std::max(kGridMinWidth, l.left_px + cols * (l.column_px + kGridGap)),
+            kGridTop + rows * (g.cell_px + kGridGap) + kGridBottom};
+  return l;
+}
 constexpr char kGridKey[] = "depth: white near (-1), black far (+1)";
 
-void draw_image_grid(const ImageGrid& g, PngSize size) {
+void draw_image_grid(const ImageGrid& g, const GridLayout& layout) {
   // Grey ramp: cmap1 index 0 (value -1, near) white to the last (value +1, far) black.
   constexpr int kLevels = 256;
   PLINT r[kLevels], gr[kLevels], b[kLevels];
@@ -467,13 +484,14 @@ void draw_image_grid(const ImageGrid& g, PngSize size) {
   plscmap1(r, gr, b, kLevels);
   pladv(0);
   set_text_height();
-  const double W = size.width_px, H = size.height_px;
+  const double W = layout.size.width_px, H = layout.size.height_px;
   // Pixel rectangles (left, top, cell) to the normalised device coordinates plvpor takes.
   auto viewport = [&](double left, double top, double w, double h) {
     plvpor(left / W, (left + w) / W, 1 - (top + h) / H, 1 - top / H);
   };
   const int cell = g.cell_px;
-  viewport(kGridLeft, 0, double(g.column_titles.size()) * (cell + kGridGap) - kGridGap, H);
+  const int pitch = layout.column_px + kGridGap;
+  viewport(layout.left_px, 0, double(g.column_titles.size()) * pitch - kGridGap, H);
   plwind(0, 1, 0, 1);
   plcol0(kInk);
   plmtex("t", -1.6, 0.5, 0.5, g.title.c_str());
@@ -482,7 +500,7 @@ void draw_image_grid(const ImageGrid& g, PngSize size) {
   for (size_t row = 0; row < g.rows.size(); ++row)
     for (size_t col = 0; col < g.column_titles.size(); ++col) {
       const GridImage& im = g.rows[row].images[col];
-      viewport(kGridLeft + double(col) * (cell + kGridGap),
+      viewport(layout.left_px + double(col) * pitch + (layout.column_px - cell) / 2,
                kGridTop + double(row) * (cell + kGridGap), cell, cell);
       plwind(0, im.cols, 0, im.rows);
       // plimage's matrix is [x][y] with y up; the image's row 0 is its top.
@@ -529,9 +547,7 @@ std::vector<double> axis_ticks(double min, double max, bool integer) {
 }
 
 PngSize image_grid_size(const ImageGrid& grid) {
-  const int cols = int(grid.column_titles.size()), rows = int(grid.rows.size());
-  return {std::max(kGridMinWidth, kGridLeft + cols * (grid.cell_px + kGridGap)),
-          kGridTop + rows * (grid.cell_px + kGridGap) + kGridBottom};
+  return grid_layout(grid).size;
 }
 
 void write_line_plot(const std::string& path, const LinePlot& plot, PngSize size) {
@@ -558,8 +574,9 @@ void write_bar_plot(const std::string& path, const BarPlot& plot, PngSize size) 
 
 void write_image_grid(const std::string& path, const ImageGrid& grid) {
   check_image_grid(grid);
-  Figure figure(path, image_grid_size(grid));
-  draw_image_grid(grid, image_grid_size(grid));
+  const GridLayout layout = grid_layout(grid);
+  Figure figure(path, layout.size);
+  draw_image_grid(grid, layout);
   figure.finish();
 }
 
