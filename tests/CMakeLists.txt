@@ -43,3 +43,21 @@ tt_test_binary(cli_tests cli tt_cli)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME LayeringCheck COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
 add_test(NAME LayeringCheckSelfTest COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --self-test)
+
+# The browser check (label "browser"): headless Chromium opens a self-contained page made from real
+# core/plot figures and every image must load; on a page with two broken images the check must
+# report exactly those two. Needs scripts/setup_browser.sh (playwright-core) and Debian chromium.
+find_program(TT_NODE node)
+add_executable(browser_report_page browser/make_report_page.cc)
+target_link_libraries(browser_report_page PRIVATE tt_plot tt_warnings)
+set(TT_BROWSER_DIR ${CMAKE_CURRENT_BINARY_DIR}/browser_pages)
+add_test(NAME BrowserPages COMMAND browser_report_page ${TT_BROWSER_DIR})
+add_test(NAME BrowserCheckReportLoads
+         COMMAND ${TT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_html.mjs
+                 ${TT_BROWSER_DIR}/report.html --min-images=3)
+add_test(NAME BrowserCheckFailsOnBrokenImages
+         COMMAND ${TT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_html.mjs
+                 ${TT_BROWSER_DIR}/broken.html --min-images=5 --expect-broken=2)
+set_tests_properties(BrowserPages PROPERTIES FIXTURES_SETUP browser_pages LABELS browser)
+set_tests_properties(BrowserCheckReportLoads BrowserCheckFailsOnBrokenImages PROPERTIES
+                     FIXTURES_REQUIRED browser_pages LABELS browser TIMEOUT 180)
