@@ -279,6 +279,28 @@ double tick_step(double min, double max, bool integer) {
   return t.size() >= 2 ? t[1] - t[0] : 0.0;
 }
 
+// The decimals that write every multiple of `step` exactly (0.025: 3), so PLplot's labels do not
+// round 0.025 to "0.03"; 0 for PLplot's own choice.
+int label_decimals(double step) {
+  if (!(step > 0)) return 0;
+  for (int d = 0; d <= 9; ++d) {
+    const double scaled = step * std::pow(10.0, d);
+    if (std::abs(scaled - std::round(scaled)) < 1e-6 * scaled) return d;
+  }
+  return 9;
+}
+
+// The frame with labelled ticks: x and y each with the label precision of its step.
+void draw_frame(const char* xopt, double xstep, PLINT xsub, const char* yopt, double ystep) {
+  plcol0(kInk);
+  const int dx = label_decimals(xstep), dy = label_decimals(ystep);
+  plprec(xstep > 0, dx);
+  plbox(xopt, xstep, xsub, "", 0, 0);
+  plprec(ystep > 0, dy);
+  plbox("", 0, 0, yopt, ystep, 0);
+  plprec(0, 0);
+}
+
 // ---- line plots --------------------------------------------------------------------------
 
 struct Extent {
@@ -383,7 +405,7 @@ void draw_line_plot(const LinePlot& p) {
   pllsty(1);
   plwidth(1.0);
   plcol0(kInk);
-  plbox("bcnst", xstep, xsub, str("bcnstv", y_log).c_str(), ystep, 0);
+  draw_frame("bcnst", xstep, xsub, str("bcnstv", y_log).c_str(), ystep);
   plmtex("b", 3.0, 0.5, 0.5, p.x_label.c_str());
   plmtex("l", 6.0, 0.5, 0.5, p.y_label.c_str());
   if (!p.note.empty()) {
@@ -439,7 +461,7 @@ void draw_bar_plot(const BarPlot& p) {
     }
   }
   plcol0(kInk);
-  plbox("bc", 1.0, 1, "bcnstv", tick_step(y0, y1, false), 0);
+  draw_frame("bc", 1.0, 1, "bcnstv", tick_step(y0, y1, false));
   for (size_t i = 0; i < n; ++i) {
     const double pos = (double(i) + 0.5) / double(n);
     if (vertical)
