@@ -1,7 +1,8 @@
 // The one way the project draws figures: line plots (curves with optional bands), grouped bar
 // plots with error bars and grids of depth crops, each written as a PNG through PLplot's cairo
-// driver (pngcairo). Every figure carries a title, axis labels (with units) and a legend; the
-// first eight series get eight distinct colours (further series repeat them, dashed).
+// driver (pngcairo). Every figure carries a title, axis labels (with units) and a legend (above
+// the plot box, so it never hides data); the first eight series get eight distinct colours
+// (further series repeat them, dashed). Text is 14 px high at every figure size.
 //
 // Not thread-safe: PLplot keeps its streams in process-wide state. Each call opens its own plot
 // stream, draws one figure and ends that stream, so calls one after another in one process are
@@ -88,8 +89,8 @@ struct ImageGrid {
   int cell_px = 192;                       // each crop is drawn cell_px x cell_px
 };
 
-// The PNG size write_image_grid produces for `grid`: the cells plus the title, column-title and
-// row-label margins.
+// The PNG size write_image_grid produces for `grid`: the cells (each column as wide as its title
+// if that is wider than cell_px) plus the title, row-label and key margins.
 PngSize image_grid_size(const ImageGrid& grid);
 
 // The tick positions over [min, max]: the multiples of a round step (1, 2, 2.5 or 5 times a power

@@ -146,6 +146,11 @@ TEST(PlotTest, KnownLineLandsWhereTheAxesSay) {
     }
     // Left of the line's first x (x range starts at 0 = the frame) there is no series colour.
     EXPECT_EQ(series_row(img, box.left - 5), -1);
+    // The legend's sample line, in the series' colour, sits above the box.
+    int legend_pixels = 0;
+    for (int y = 0; y < box.top; ++y)
+      for (int x = 0; x < img.cols; ++x) legend_pixels += is_series_blue(img(y, x));
+    EXPECT_GT(legend_pixels, 20) << "no legend above the plot box";
   }
 }
 
