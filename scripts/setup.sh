@@ -3,7 +3,8 @@
 #   scripts/setup.sh [--asan] [--cli] [--no-build]
 # 1. installs the Debian packages the project needs (only the missing ones; idempotent),
 # 2. fetches the human hand mesh (WebXR generic-hand, MIT) from the npm registry into
-#    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256,
+#    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256, and (unless
+#    --cli) playwright-core for the browser tests into .cache/node/ (scripts/setup_browser.sh),
 # 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build of the tests and the
 #    CLI in build-asan/, for this CPU as the Release build is, so the sanitizers see the AVX2 and
 #    AVX-512 kernels; --cli: only the transteleop command, which is all the demo runs).
@@ -73,6 +74,11 @@ else
     || { rm -f "$cache"/generic-hand/*.glb; fail "SHA-256 of the fetched hand meshes does not match scripts/assets.sha256 (files removed)"; }
 fi
 
+# --- the browser check's driver (tests only): playwright-core from the npm registry -------------
+if ((!cli_only)); then
+  "$root/scripts/setup_browser.sh" || fail "the browser check's setup (scripts/setup_browser.sh)"
+fi
+
 # --- build --------------------------------------------------------------------------------------
 if ((build)); then
   if ((asan)); then
@@ -86,7 +92,8 @@ if ((build)); then
   say "building in $dir/"
   cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null || fail "cmake configure ($dir)"
   # The sanitizer build is for the tests: its benchmarks would measure the instrumentation.
-  targets=(); ((asan)) && targets=(core_tests nn_tests render_tests dataset_tests train_tests cli_tests transteleop)
+  targets=(); ((asan)) && targets=(core_tests plot_tests nn_tests render_tests dataset_tests train_tests eval_tests cli_tests
+                         browser_report_page transteleop)
   ((cli_only)) && targets=(transteleop)
   ninja -C "$dir" "${targets[@]}" || fail "build ($dir)"
 fi

@@ -62,3 +62,10 @@ add_test(NAME BrowserCheckFailsOnBrokenImages
 set_tests_properties(BrowserPages PROPERTIES FIXTURES_SETUP browser_pages LABELS browser)
 set_tests_properties(BrowserCheckReportLoads BrowserCheckFailsOnBrokenImages PROPERTIES
                      FIXTURES_REQUIRED browser_pages LABELS browser TIMEOUT 180)
+# The evaluate command's own report in the browser: the real CLI generates, trains a tiny model,
+# evaluates, and every figure of REPORT/report.html must load.
+add_test(NAME BrowserEvaluateReport
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/evaluate_report_e2e.sh
+                 ${CMAKE_BINARY_DIR}/bin/transteleop ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/browser_evaluate)
+set_tests_properties(BrowserEvaluateReport PROPERTIES LABELS browser TIMEOUT 600)
