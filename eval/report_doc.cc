@@ -203,9 +203,11 @@ std::string ReportDoc::html(const std::string& folder) const {
 }
 
 void write_report_doc(const std::string& folder, const ReportDoc& doc) {
+  // Both texts first, so a missing figure leaves neither file half-updated.
+  const std::string md = doc.markdown(), html = doc.html(folder);
   std::filesystem::create_directories(folder);
-  write_atomically(folder + "/report.md", doc.markdown());
-  write_atomically(folder + "/report.html", doc.html(folder));
+  write_atomically(folder + "/report.md", md);
+  write_atomically(folder + "/report.html", html);
 }
 
 }  // namespace transteleop
