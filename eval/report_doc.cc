@@ -24,21 +24,25 @@ std::string escape_html(const std::string& s) {
   return out;
 }
 
-// Escapes, then turns **x** into <b>x</b>.
+// Escapes, then turns **x** into <b>x</b> and `x` into <code>x</code>.
 std::string inline_html(const std::string& s) {
   const std::string e = escape_html(s);
   std::string out;
-  bool open = false;
+  bool bold = false, code = false;
   for (size_t i = 0; i < e.size(); ++i) {
-    if (e.compare(i, 2, "**") == 0) {
-      out += open ? "</b>" : "<b>";
-      open = !open;
+    if (!code && e.compare(i, 2, "**") == 0) {
+      out += bold ? "</b>" : "<b>";
+      bold = !bold;
       ++i;
+    } else if (e[i] == '`') {
+      out += code ? "</code>" : "<code>";
+      code = !code;
     } else {
       out += e[i];
     }
   }
-  if (open) out += "</b>";
+  if (code) out += "</code>";
+  if (bold) out += "</b>";
   return out;
 }
 

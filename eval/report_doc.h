@@ -22,7 +22,7 @@ class ReportDoc {
  public:
   explicit ReportDoc(std::string title) : title_(std::move(title)) {}
   void heading(const std::string& text, int level = 2);
-  // Plain text; **bold** is the only markup (written as <b> in HTML).
+  // Plain text with two marks: **bold** and `code` (<b> and <code> in HTML).
   void paragraph(const std::string& text);
   // Error when a row's cell count differs from the header's.
   void table(std::vector<std::vector<std::string>> rows);

@@ -30,7 +30,7 @@ TEST(ReportDocTest, MarkdownAndHtmlComeFromTheSameBlocks) {
 
   ReportDoc doc("Title <1>");
   doc.heading("Part & parcel");
-  doc.paragraph("a **bold** claim");
+  doc.paragraph("a **bold** claim on `x*y`");
   doc.table({{"run", "value"}, {"x|y", "1 < 2"}});
   doc.figure("figures/f.png", "the figure");
   doc.pre("line 1\nline 2");
@@ -44,7 +44,7 @@ TEST(ReportDocTest, MarkdownAndHtmlComeFromTheSameBlocks) {
   const std::string html = doc.html(d);
   EXPECT_NE(html.find("<title>Title &lt;1&gt;</title>"), std::string::npos);
   EXPECT_NE(html.find("<h2>Part &amp; parcel</h2>"), std::string::npos);
-  EXPECT_NE(html.find("<p>a <b>bold</b> claim</p>"), std::string::npos);
+  EXPECT_NE(html.find("<p>a <b>bold</b> claim on <code>x*y</code></p>"), std::string::npos);
   EXPECT_NE(html.find("<td>1 &lt; 2</td>"), std::string::npos);
   EXPECT_NE(html.find("<img src=\"" + plot::embed_png_data_uri(d + "/figures/f.png") + "\""),
             std::string::npos);
