@@ -28,9 +28,15 @@ TEST(ShippedDatasetConfigs, EveryOneLoads) {
     try {
       const DatasetConfig c = load_dataset_config(path);
       EXPECT_GT(c.total_samples(), 0);
-      // The splits partition the shards, in the order train, val, test.
+      // The splits partition the shards, in the order train, val, test; the shifted_* configs
+      // are test sets only (the ablation's generalisation sets, docs/evaluation.md).
       EXPECT_EQ(c.split_ranges[0].begin, 0);
-      EXPECT_GT(c.split_ranges[0].end, 0);
+      if (config_name(path).rfind("shifted_", 0) == 0) {
+        EXPECT_EQ(c.split_ranges[1].end, 0);
+        EXPECT_GT(c.num_shards, 0);
+      } else {
+        EXPECT_GT(c.split_ranges[0].end, 0);
+      }
       EXPECT_EQ(c.split_ranges[1].begin, c.split_ranges[0].end);
       EXPECT_EQ(c.split_ranges[2].begin, c.split_ranges[1].end);
       EXPECT_EQ(c.split_ranges[2].end, c.num_shards);

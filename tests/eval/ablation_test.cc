@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "tests/core/error_text.h"
+#include "tests/core/shipped_configs.h"
 #include "tests/core/temp_dir.h"
 #include "tests/eval/eval_test_support.h"
 #include "train/loop/train_config.h"
@@ -32,9 +33,12 @@ const std::string kConfigs = std::string(TT_SOURCE_DIR) + "/configs";
 // The shipped ablation configs read, and every run's composed train config parses with the
 // ablation's epochs and seed in it; the demo's models build.
 TEST(AblationConfigTest, ShippedConfigsComposeValidTrainConfigs) {
-  for (const char* name : {"demo.yaml", "paper.yaml"}) {
+  const std::vector<std::string> shipped = testing::shipped_configs("ablation");
+  EXPECT_EQ(shipped.size(), 2u);  // demo.yaml, paper.yaml
+  for (const std::string& path : shipped) {
+    const std::string name = fs::path(path).filename().string();
     SCOPED_TRACE(name);
-    const AblationConfig c = read_ablation_config(kConfigs + "/ablation/" + name);
+    const AblationConfig c = read_ablation_config(path);
     ASSERT_GE(c.runs.size(), 5u);
     for (const char* needed : {"transteleop", "nostn", "ganteleop", "teachnet", "robotonly"})
       EXPECT_TRUE(std::any_of(c.runs.begin(), c.runs.end(),
@@ -45,7 +49,7 @@ TEST(AblationConfigTest, ShippedConfigsComposeValidTrainConfigs) {
       EXPECT_EQ(t.loop.epochs, c.epochs) << run.name;
       EXPECT_EQ(t.loop.seed, run.name == "transteleop_seed2" ? 2u : c.seed) << run.name;
       EXPECT_EQ(t.loop.max_steps, 0) << run.name;
-      if (std::string(name) == "demo.yaml") {
+      if (name == "demo.yaml") {
         EXPECT_NO_THROW(make_model(t.model)) << run.name;
       }
     }

@@ -97,6 +97,7 @@ TEST(ShippedConfigs, EveryFolderIsReadByATest) {
       "render",             // tests/render/configs_test.cc
       "dataset", "robots",  // tests/dataset/configs_test.cc
       "train",              // this file
+      "ablation",           // tests/eval/ablation_test.cc
   };
   int folders = 0;
   for (const auto& entry : std::filesystem::directory_iterator(testing::shipped_configs_dir())) {
