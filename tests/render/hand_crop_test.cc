@@ -172,10 +172,10 @@ TEST(HandCropTest, ForearmBehindTheHandIsCutByTheExtentAndKeepOnlyHandMasksOther
   DepthRenderer renderer;
   const SphereScene scene;
   // A second object inside the box and the cube but disconnected from the hand (a small cube
-  // beside it at a similar depth).
+  // beside it at a similar depth, on the fingers' side: below the hand is the forearm's side, cut).
   const TriangleMesh other = make_box_mesh({0.01, 0.01, 0.01});
   std::vector<MeshInstance> instances = scene.instances();
-  instances.push_back({&other, at(scene.centre_m + Eigen::Vector3d(0.045, 0.045, 0.0))});
+  instances.push_back({&other, at(scene.centre_m + Eigen::Vector3d(0.045, -0.045, 0.0))});
   const cv::Mat1f depth = renderer.render_mm(sr300_camera(), instances);
   HandCropOptions options;
   const CropResult kept = crop_hand(depth, options);
