@@ -139,6 +139,19 @@ DatasetConfig parse_dataset_config(const std::string& yaml_text, const std::stri
   ConfigReader human = root.section("human");
   config.human_mesh_path = resolve_config_path(base_dir, human.get<std::string>("mesh", ""));
   config.human_cull_back_faces = human.get<bool>("cull_back_faces", config.human_cull_back_faces);
+  if (human.has("forearm")) {
+    ConfigReader forearm = human.section("forearm");
+    ForearmShape& shape = config.forearm;
+    config.human_forearm = forearm.get<bool>("enabled", config.human_forearm);
+    shape.length_m = forearm.get<double>("length_m", shape.length_m);
+    shape.wrist_width_m = forearm.get<double>("wrist_width_m", shape.wrist_width_m);
+    shape.wrist_thickness_m = forearm.get<double>("wrist_thickness_m", shape.wrist_thickness_m);
+    shape.elbow_width_m = forearm.get<double>("elbow_width_m", shape.elbow_width_m);
+    shape.elbow_thickness_m = forearm.get<double>("elbow_thickness_m", shape.elbow_thickness_m);
+    shape.dome_m = forearm.get<double>("dome_m", shape.dome_m);
+    validate_forearm_shape(shape, forearm.where());
+    forearm.finish();
+  }
   human.finish();
 
   config.pose_sampler = read_pose_sampler_config(root.section("pose_sampler"));

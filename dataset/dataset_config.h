@@ -18,6 +18,7 @@
 //   human:
 //     mesh: ""                    # rigged hand glTF; "" = the fetched WebXR hand of the mapping's side
 //     cull_back_faces: true       # render the human hand without back faces (see below)
+//     forearm: {enabled: true, length_m: 0.25, ...}   # render/forearm.h ForearmShape
 //   pose_sampler: {...}           # pose_sampler.h: read_pose_sampler_config
 //   retarget: {...}               # retargeter.h: read_retarget_options
 //   sensor_noise: {enabled: true, ...}   # render/sensor_noise.h (the human image only)
@@ -37,6 +38,7 @@
 #include "dataset/retargeter.h"
 #include "dataset/robot_view.h"
 #include "dataset/shard_runner.h"
+#include "render/forearm.h"
 #include "render/hand_crop.h"
 #include "render/keypoint_crop.h"
 #include "render/sensor_noise.h"
@@ -67,12 +69,15 @@ struct DatasetConfig {
   // (dataset/robot_view.h RobotRenderOptions: what each does to the image).
   RobotRenderOptions robot_render;  // primitive_segments, render_at_crop_resolution
   std::string human_mesh_path;             // resolved; "" = default for the mapping's side
-  // The human renderer skips back faces too. The WebXR hand is open at the wrist, so this is only
-  // the same image when the forearm camera cannot look into the opening: true for the sampler's
-  // default ranges (300 sampled hands: no silhouette pixel differs; tests/dataset/generator_test.cc
-  // checks it), and about 40% cheaper to render. Turn it off for camera mounts or wrist ranges
-  // that see the wrist from the hand's side.
+  // The human renderer skips back faces too. This is only the same image when the forearm camera
+  // cannot look into the hand mesh at the wrist: true for the sampler's default ranges, with the
+  // forearm (closed, render/forearm.h) in the frame or not (tests/dataset/generator_test.cc
+  // checks it on sampled hands), and about 40% cheaper to render. Turn it off for camera mounts
+  // or wrist ranges that see the wrist from the hand's side.
   bool human_cull_back_faces = true;
+  // The operator's forearm under the hand (render/forearm.h), rigid with the forearm camera.
+  bool human_forearm = true;
+  ForearmShape forearm;
 
   PoseSamplerConfig pose_sampler;
   RetargetOptions retarget;

@@ -66,6 +66,7 @@ std::shared_ptr<const GeneratorModels> load_generator_models(const DatasetConfig
   models->human = std::make_shared<const HumanHandModel>(HumanHandModel::load(mesh, side));
   validate_pose_sampler_config(config.pose_sampler);
   validate_hand_crop(config.human_crop);
+  if (config.human_forearm) validate_forearm_shape(config.forearm, "human.forearm");
   if (config.sensor_noise_enabled) validate_sensor_noise(config.sensor_noise);
   // Warm-start seeds: the robot configurations of the sampler's prototypes.
   Retargeter retargeter(models->robot->robot, models->robot->mapping, config.retarget);
@@ -102,17 +103,21 @@ CandidateStatus SyntheticPairMaker::make_candidate(uint64_t seed, Pair* pair) {
   // 2. Pose it; the camera hangs on the forearm frame, which is the human world.
   t = Clock::now();
   pose_human_hand(*models_->human, hand.pose, &posed_);
+  if (config.human_forearm) make_forearm_mesh(config.forearm, hand.pose.scale, &forearm_);
   const Camera camera = forearm_human_camera(Eigen::Isometry3d::Identity(), hand.camera_mount);
   times_.add("human_pose", seconds_since(t));
 
   // 3. Render the window holding the hand, add sensor noise, crop.
   t = Clock::now();
-  const cv::Rect window = human_window(camera, posed_.mesh, DepthRendererOptions{}.min_depth_m);
+  const double min_depth_m = DepthRendererOptions{}.min_depth_m;
+  cv::Rect window = human_window(camera, posed_.mesh, min_depth_m);
+  if (config.human_forearm && !window.empty()) window |= human_window(camera, forearm_, min_depth_m);
   if (window.empty()) {
     times_.add("human_render", seconds_since(t));
     return CandidateStatus::kHumanCropFailed;  // the hand is entirely outside the image
   }
-  const std::vector<MeshInstance> meshes = {MeshInstance{&posed_.mesh, Eigen::Isometry3f::Identity()}};
+  std::vector<MeshInstance> meshes = {MeshInstance{&posed_.mesh, Eigen::Isometry3f::Identity()}};
+  if (config.human_forearm) meshes.push_back(MeshInstance{&forearm_, Eigen::Isometry3f::Identity()});
   renderer_->render_mm(camera, meshes, window, &depth_mm_);
   times_.add("human_render", seconds_since(t));
   if (config.sensor_noise_enabled) {

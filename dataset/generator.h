@@ -3,8 +3,9 @@
 // One candidate pair from a seed s (every step a pure function of the config and s):
 //   1. sample a hand (pose_sampler.h: sample_hand(config, s)): angles, wrist orientation relative
 //      to the forearm, scale, jittered camera mount;
-//   2. pose the human mesh (render/human_hand_skinning.h) and place the forearm camera
-//      (render/camera.h forearm_human_camera, fixed to the forearm frame = the human world);
+//   2. pose the human mesh (render/human_hand_skinning.h), add the forearm (render/forearm.h, at
+//      the hand's scale, when human.forearm.enabled) and place the forearm camera (render/camera.h
+//      forearm_human_camera); forearm and camera are fixed to the forearm frame = the human world;
 //   3. render the human depth (render/depth_renderer.h) into the window of the sensor frame that
 //      holds the projected mesh plus a 3-pixel margin (bit-identical to the same pixels of a
 //      full-frame render; the rest of the frame is background, which the noise leaves alone and
@@ -31,6 +32,7 @@
 #include "dataset/robot_view.h"
 #include "dataset/shard_runner.h"
 #include "render/depth_renderer.h"
+#include "render/forearm.h"
 #include "render/human_hand_model.h"
 #include "render/human_hand_skinning.h"
 
@@ -69,6 +71,7 @@ class SyntheticPairMaker : public PairMaker {
   std::unique_ptr<DepthRenderer> robot_renderer_;  // back faces culled if the config says so
   std::unique_ptr<RobotViewMaker> robot_view_;
   PosedHand posed_;
+  TriangleMesh forearm_;  // the forearm at this candidate's hand scale (render/forearm.h)
   cv::Mat1f depth_mm_;
   CropResult crop_;
   CropScratch scratch_;

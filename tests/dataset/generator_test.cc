@@ -359,7 +359,11 @@ TEST(Generator, WindowRenderCropsLikeTheFullFrame) {
     PosedHand posed;
     pose_human_hand(*models->human, hand.pose, &posed);
     const Camera camera = forearm_human_camera(Eigen::Isometry3d::Identity(), hand.camera_mount);
-    cv::Mat1f frame = renderer.render_mm(camera, {MeshInstance{&posed.mesh, Eigen::Isometry3f::Identity()}});
+    ASSERT_TRUE(config.human_forearm);
+    TriangleMesh forearm;
+    make_forearm_mesh(config.forearm, hand.pose.scale, &forearm);
+    cv::Mat1f frame = renderer.render_mm(camera, {MeshInstance{&posed.mesh, Eigen::Isometry3f::Identity()},
+                                                  MeshInstance{&forearm, Eigen::Isometry3f::Identity()}});
     apply_sensor_noise(config.sensor_noise, camera.intrinsics, {0, 0},
                        derive_sample_seed(pair.seed, 0x6E6F697365ull, 0), &frame);
     const CropResult crop = crop_hand(frame, config.human_crop);
@@ -370,7 +374,7 @@ TEST(Generator, WindowRenderCropsLikeTheFullFrame) {
 
 TEST(Generator, HumanBackFaceCullingKeepsTheImageForSampledHands) {
   // human.cull_back_faces (default on) assumes the forearm camera never looks into the WebXR
-  // hand's open wrist: then back faces are always hidden behind front faces and skipping them
+  // hand's open wrist (with the forearm, which is closed, in the frame as the generator draws it): then back faces are always hidden behind front faces and skipping them
   // changes no pixel (up to edge-on faces at the silhouette and LBS self-intersections).
   const DatasetConfig config = tiny_config();
   ASSERT_TRUE(config.human_cull_back_faces);
@@ -384,7 +388,10 @@ TEST(Generator, HumanBackFaceCullingKeepsTheImageForSampledHands) {
     PosedHand posed;
     pose_human_hand(*models->human, hand.pose, &posed);
     const Camera camera = forearm_human_camera(Eigen::Isometry3d::Identity(), hand.camera_mount);
-    const std::vector<MeshInstance> meshes = {MeshInstance{&posed.mesh, Eigen::Isometry3f::Identity()}};
+    TriangleMesh forearm;
+    make_forearm_mesh(config.forearm, hand.pose.scale, &forearm);
+    const std::vector<MeshInstance> meshes = {MeshInstance{&posed.mesh, Eigen::Isometry3f::Identity()},
+                                              MeshInstance{&forearm, Eigen::Isometry3f::Identity()}};
     const cv::Mat1f a = plain.render_mm(camera, meshes), b = culled.render_mm(camera, meshes);
     silhouette_px += cv::countNonZero((a > 0) != (b > 0));
     value_px += cv::countNonZero(cv::abs(a - b) > 0.5f);
@@ -415,6 +422,14 @@ TEST(Generator, ConfigErrorsNameTheKey) {
                   "robot: {mapping: ../robots/shadow_e_right.yaml, primitive_segments: 2}\n")
                 .find("primitive_segments = 2, expected >= 3"), std::string::npos);
   EXPECT_NE(error(head + "split: {fractions: {train: 1}}\nhuman_crop: {output_size_px: 64}\n").find("must be 96"), std::string::npos);
+  EXPECT_NE(error(head + "split: {fractions: {train: 1}}\nhuman: {forearm: {wrist_width_m: -0.05}}\n")
+                .find("human.forearm): wrist_width_m = -0.05, expected a finite size > 0"), std::string::npos);
+  EXPECT_NE(error(head + "split: {fractions: {train: 1}}\nhuman: {forearm: {lenght_m: 0.2}}\n").find("length_m"),
+            std::string::npos);
+  const DatasetConfig no_forearm = parse_dataset_config(
+      head + "split: {fractions: {train: 1}}\nhuman: {forearm: {enabled: false, length_m: 0.2}}\n", "ok.yaml", base);
+  EXPECT_FALSE(no_forearm.human_forearm);
+  EXPECT_EQ(no_forearm.forearm.length_m, 0.2);
   const DatasetConfig ok = parse_dataset_config(head + "split: {ranges: {train: [0, 8], val: [8, 9], test: [9, 10]}}\n", "ok.yaml", base);
   EXPECT_STREQ(ok.split_of(7), "train");
   EXPECT_STREQ(ok.split_of(8), "val");
