@@ -56,6 +56,10 @@ HandCropOptions read_hand_crop_options(ConfigReader s) {
   o.min_hand_pixels = s.get("min_hand_pixels", o.min_hand_pixels);
   o.max_seeds = s.get("max_seeds", o.max_seeds);
   o.keep_only_hand = s.get("keep_only_hand", o.keep_only_hand);
+  o.cut_forearm = s.get("cut_forearm", o.cut_forearm);
+  o.forearm_direction_rad = s.get("forearm_direction_rad", o.forearm_direction_rad);
+  o.wrist_widening = s.get("wrist_widening", o.wrist_widening);
+  o.wrist_margin = s.get("wrist_margin", o.wrist_margin);
   s.finish();
   s.check([&] { validate_hand_crop(o); });
   return o;

@@ -22,6 +22,10 @@ robot:
 
 human:
   cull_back_faces: true   # the forearm camera never sees into the open wrist (docs/performance.md)
+  # The operator's forearm under the hand, rigid with the forearm camera (render/forearm.h; the
+  # sizes of an adult forearm at hand scale 1, scaled with the hand: docs/dataset.md).
+  forearm: {enabled: true, length_m: 0.25, wrist_width_m: 0.050, wrist_thickness_m: 0.036,
+            elbow_width_m: 0.075, elbow_thickness_m: 0.060, dome_m: 0.020}
 
 pose_sampler: {}
 retarget: {}
