@@ -187,6 +187,49 @@ TEST(HandCropTest, ForearmBehindTheHandIsCutByTheExtentAndKeepOnlyHandMasksOther
   EXPECT_GT(cv::countNonZero(kept.image < 1.0f), cv::countNonZero(masked.image < 1.0f) + 5);
 }
 
+TEST(HandCropTest, ForearmAttachedBelowTheHandIsCutAtTheNeck) {
+  // A "palm" (a flat disc 90 mm across, facing the camera) with a "forearm" (a cylinder 50 mm
+  // across, its axis in the image's down direction) touching its lower edge: one blob. The cut
+  // must keep the disc and drop the cylinder below it; the disc alone has no neck and is kept whole.
+  DepthRenderer renderer;
+  const TriangleMesh palm = make_cylinder_mesh(0.045, 0.02, 64);
+  const TriangleMesh forearm = make_cylinder_mesh(0.025, 0.20, 32);
+  Eigen::Isometry3f T_forearm = at({0.0, 0.035 + 0.10, 0.35});
+  T_forearm.linear() = Eigen::AngleAxisf(float(M_PI / 2), Eigen::Vector3f::UnitX()).toRotationMatrix();
+  const std::vector<MeshInstance> alone = {{&palm, at({0.0, 0.0, 0.35})}};
+  std::vector<MeshInstance> with_forearm = alone;
+  with_forearm.push_back({&forearm, T_forearm});
+  const cv::Mat1f hand_only = renderer.render_mm(sr300_camera(), alone);
+  const cv::Mat1f both = renderer.render_mm(sr300_camera(), with_forearm);
+  HandCropOptions options;
+  options.wrist_margin = 0.0;  // cut at the neck itself: the disc's lower edge
+  const CropResult reference = crop_hand(hand_only, options);
+  const CropResult cut = crop_hand(both, options);
+  options.cut_forearm = false;
+  const CropResult uncut = crop_hand(both, options);
+  ASSERT_TRUE(reference.found && cut.found && uncut.found);
+  EXPECT_EQ(reference.forearm_pixels, 0);
+  EXPECT_EQ(reference.hand_pixels, cv::countNonZero(hand_only > 0));
+  // The forearm joins the blob without the cut and leaves it with the cut.
+  EXPECT_GT(uncut.hand_pixels, reference.hand_pixels + 2000);
+  EXPECT_GT(cut.forearm_pixels, 2000);
+  EXPECT_NEAR(cut.hand_pixels, reference.hand_pixels, 0.03 * reference.hand_pixels);
+  EXPECT_NEAR(cut.geometry.box.y_px, reference.geometry.box.y_px, 3);
+  EXPECT_NEAR(cut.geometry.box.size_px, reference.geometry.box.size_px, 6);
+  // The default margin moves the cut wrist_margin neck widths further: the forearm is
+  // 50 mm * f / 350 mm = 68 px wide, so about 0.15 * 68 rows of 68 px more.
+  options = HandCropOptions{};
+  const CropResult margin = crop_hand(both, options);
+  ASSERT_TRUE(margin.found);
+  EXPECT_NEAR(margin.hand_pixels - cut.hand_pixels, 0.15 * 68 * 68, 250);
+  // Bad cut options are errors naming the field.
+  options.wrist_widening = 0.9;
+  EXPECT_THROW(validate_hand_crop(options), Error);
+  options = HandCropOptions{};
+  options.wrist_margin = -1;
+  EXPECT_THROW(validate_hand_crop(options), Error);
+}
+
 TEST(HandCropTest, HandAtTheImageCornerIsPaddedWithBackground) {
   DepthRenderer renderer;
   SphereScene scene;
