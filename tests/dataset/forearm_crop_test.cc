@@ -70,18 +70,21 @@ TEST(ForearmCrop, ForearmAppearsBelowTheHandInTheUncroppedFrame) {
 // without it (only poses whose forearm-free crop holds the whole hand: the nearest blob can be a
 // part of it, split off by a depth gap).
 struct CutStats {
-  int frames = 0, cut_found = 0, box_close = 0, hand_kept = 0;
+  int frames = 0, cut_found = 0, box_close = 0, box_near = 0, hand_kept = 0;
   double left_forearm = 0;  // mean over frames: crop foreground where the forearm-free frame is empty
 };
 
-CutStats compare_crops(int num_frames, const HandCropOptions& options) {
+CutStats compare_crops(int num_frames, const HandCropOptions& options, bool noise = false) {
   ForearmFrames scenes;
   CutStats stats;
   for (int i = 0; i < num_frames; ++i) {
     const uint64_t seed = derive_sample_seed(16, 1, uint64_t(i));
-    const Frames f = scenes.render(seed);
+    Frames f = scenes.render(seed);
     const CropResult alone = crop_hand(f.hand_only, options);
     if (!alone.found || alone.hand_pixels != cv::countNonZero(f.hand_only > 0)) continue;
+    // With noise, the frame with the forearm gets the generator's sensor noise; the reference stays
+    // clean (noise splits some forearm-free hands into blobs, which makes a poor reference).
+    if (noise) apply_sensor_noise(SensorNoiseOptions{}, sr300_depth_intrinsics(), {0, 0}, seed, &f.with_forearm);
     const CropResult cut = crop_hand(f.with_forearm, options);
     ++stats.frames;
     EXPECT_TRUE(cut.found) << "seed " << seed;
@@ -90,6 +93,7 @@ CutStats compare_crops(int num_frames, const HandCropOptions& options) {
     const CropBox a = alone.geometry.box, b = cut.geometry.box;
     const int box_px = std::max({std::abs(a.x_px - b.x_px), std::abs(a.y_px - b.y_px), std::abs(a.size_px - b.size_px)});
     stats.box_close += box_px <= 6;
+    stats.box_near += box_px <= 16;
     stats.hand_kept += cut.hand_pixels >= 0.97 * alone.hand_pixels;
     int left = 0, foreground = 0;
     for (int r = 0; r < cut.image.rows; ++r)
@@ -110,8 +114,22 @@ TEST(ForearmCrop, CutCropMatchesTheCropWithoutTheForearm) {
   const CutStats s = compare_crops(80, HandCropOptions{});
   ASSERT_GE(s.frames, 30);
   EXPECT_GE(s.cut_found, 0.8 * s.frames) << "frames where a wrist was found";
+  // The forearm-free render ends in the WebXR hand's rounded stump 22 mm behind the wrist joint,
+  // which the forearm hides: where the cut falls against it depends on the wrist angles, and the
+  // square box's size follows the hand's height.
   EXPECT_GE(s.box_close, 0.65 * s.frames) << "frames whose box is within 6 px";
+  EXPECT_GE(s.box_near, 0.9 * s.frames) << "frames whose box is within 16 px";
   EXPECT_GE(s.hand_kept, 0.9 * s.frames) << "frames keeping 97% of the hand's pixels";
+  EXPECT_LT(s.left_forearm, 0.03) << "mean fraction of forearm pixels in the crop";
+}
+
+TEST(ForearmCrop, CutHoldsOnFramesWithSensorNoise) {
+  const CutStats s = compare_crops(80, HandCropOptions{}, true);
+  ASSERT_GE(s.frames, 30);
+  // The noise drops readings at the silhouette and breaks some wrists into separate blobs: the
+  // forearm must still be gone, the box is looser.
+  EXPECT_GE(s.cut_found, 0.8 * s.frames);
+  EXPECT_GE(s.box_near, 0.65 * s.frames) << "frames whose box is within 16 px";
   EXPECT_LT(s.left_forearm, 0.03) << "mean fraction of forearm pixels in the crop";
 }
 
