@@ -111,13 +111,15 @@ CandidateStatus SyntheticPairMaker::make_candidate(uint64_t seed, Pair* pair) {
   t = Clock::now();
   const double min_depth_m = DepthRendererOptions{}.min_depth_m;
   cv::Rect window = human_window(camera, posed_.mesh, min_depth_m);
-  if (config.human_forearm && !window.empty()) window |= human_window(camera, forearm_, min_depth_m);
+  if (config.human_forearm && !window.empty())
+    window |= human_window(camera, forearm_, min_depth_m);
   if (window.empty()) {
     times_.add("human_render", seconds_since(t));
     return CandidateStatus::kHumanCropFailed;  // the hand is entirely outside the image
   }
   std::vector<MeshInstance> meshes = {MeshInstance{&posed_.mesh, Eigen::Isometry3f::Identity()}};
-  if (config.human_forearm) meshes.push_back(MeshInstance{&forearm_, Eigen::Isometry3f::Identity()});
+  if (config.human_forearm)
+    meshes.push_back(MeshInstance{&forearm_, Eigen::Isometry3f::Identity()});
   renderer_->render_mm(camera, meshes, window, &depth_mm_);
   times_.add("human_render", seconds_since(t));
   if (config.sensor_noise_enabled) {

@@ -24,12 +24,12 @@ namespace transteleop {
 
 // Metres at hand scale 1 (the WebXR hand); the defaults are an adult forearm (docs/dataset.md).
 struct ForearmShape {
-  double length_m = 0.25;           // wrist joint to the elbow end
-  double wrist_width_m = 0.050;     // radial-ulnar breadth at the wrist joint
-  double wrist_thickness_m = 0.036; // palmar-dorsal depth at the wrist joint
-  double elbow_width_m = 0.075;     // breadth at the elbow end
-  double elbow_thickness_m = 0.060; // depth at the elbow end
-  double dome_m = 0.020;            // the distal dome's reach beyond the wrist joint, inside the hand
+  double length_m = 0.25;            // wrist joint to the elbow end
+  double wrist_width_m = 0.050;      // radial-ulnar breadth at the wrist joint
+  double wrist_thickness_m = 0.036;  // palmar-dorsal depth at the wrist joint
+  double elbow_width_m = 0.075;      // breadth at the elbow end
+  double elbow_thickness_m = 0.060;  // depth at the elbow end
+  double dome_m = 0.020;  // the distal dome's reach beyond the wrist joint, inside the hand
 };
 
 // Throws Error naming `where` and the field when a size is not finite and positive.

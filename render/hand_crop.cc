@@ -33,8 +33,9 @@ struct ProfileAxis {
 
 // The forearm cut's wrist (hand_crop.h) on the blob in `queue` (padded indices): its position
 // t_w (pixels with t > t_w are the forearm), or no value when the blob has no wrist neck.
-std::optional<int> find_wrist(const std::vector<int>& queue, const float* depth_p, const ProfileAxis& t_of,
-                              const HandCropOptions& o, CropScratch* scratch) {
+std::optional<int> find_wrist(const std::vector<int>& queue, const float* depth_p,
+                              const ProfileAxis& t_of, const HandCropOptions& o,
+                              CropScratch* scratch) {
   int t_min = std::numeric_limits<int>::max(), t_max = std::numeric_limits<int>::min();
   for (int i : queue) {
     const int t = t_of(i);
@@ -58,7 +59,8 @@ std::optional<int> find_wrist(const std::vector<int>& queue, const float* depth_
   smooth_w.assign(n, 0.0);
   smooth_n.assign(n, 0.0);
   for (int t = 0; t < n; ++t) {
-    const int a = std::max(0, t - kProfileSmoothingRows), b = std::min(n - 1, t + kProfileSmoothingRows);
+    const int a = std::max(0, t - kProfileSmoothingRows);
+    const int b = std::min(n - 1, t + kProfileSmoothingRows);
     for (int u = a; u <= b; ++u) {
       smooth_w[t] += width[u];
       smooth_n[t] += count[u];
@@ -77,7 +79,8 @@ std::optional<int> find_wrist(const std::vector<int>& queue, const float* depth_
     const int forearm_rows = std::max(3, static_cast<int>(std::lround(0.5 * smooth_n[t])));
     if (t + forearm_rows >= n) continue;
     bool forearm_side = true;
-    for (int u = t + 1; u <= t + forearm_rows && forearm_side; ++u) forearm_side = smooth_w[u] >= 0.9 * w;
+    for (int u = t + 1; u <= t + forearm_rows && forearm_side; ++u)
+      forearm_side = smooth_w[u] >= 0.9 * w;
     if (!forearm_side) continue;
     const int hand_rows = static_cast<int>(std::lround(2.0 * smooth_n[t]));
     double widest = 0.0;
@@ -111,9 +114,12 @@ void validate_hand_crop(const HandCropOptions& o) {
   if (!finite_positive(o.segment_extent_mm)) throw Error(str(what, ": segment_extent_mm must be finite and > 0, found ", o.segment_extent_mm));
   if (o.min_hand_pixels < 1) throw Error(str(what, ": min_hand_pixels must be >= 1, found ", o.min_hand_pixels));
   if (o.max_seeds < 1) throw Error(str(what, ": max_seeds must be >= 1, found ", o.max_seeds));
-  if (!std::isfinite(o.forearm_direction_rad)) throw Error(str(what, ": forearm_direction_rad must be finite, found ", o.forearm_direction_rad));
-  if (!(o.wrist_margin >= 0.0 && std::isfinite(o.wrist_margin))) throw Error(str(what, ": wrist_margin must be finite and >= 0, found ", o.wrist_margin));
-  if (!(o.wrist_widening > 1.0 && std::isfinite(o.wrist_widening))) throw Error(str(what, ": wrist_widening must be finite and > 1, found ", o.wrist_widening));
+  if (!std::isfinite(o.forearm_direction_rad))
+    throw Error(str(what, ": forearm_direction_rad must be finite, found ", o.forearm_direction_rad));
+  if (!(o.wrist_margin >= 0.0 && std::isfinite(o.wrist_margin)))
+    throw Error(str(what, ": wrist_margin must be finite and >= 0, found ", o.wrist_margin));
+  if (!(o.wrist_widening > 1.0 && std::isfinite(o.wrist_widening)))
+    throw Error(str(what, ": wrist_widening must be finite and > 1, found ", o.wrist_widening));
 }
 
 void crop_hand(const cv::Mat& depth_in, cv::Point origin_px, const HandCropOptions& o,
@@ -208,7 +214,8 @@ void crop_hand(const cv::Mat& depth_in, cv::Point origin_px, const HandCropOptio
     }
     // The forearm cut: the blob's pixels beyond the wrist leave the hand (and the crop).
     int forearm_pixels = 0;
-    const ProfileAxis t_of{std::cos(o.forearm_direction_rad), std::sin(o.forearm_direction_rad), pcols, origin_px};
+    const ProfileAxis t_of{std::cos(o.forearm_direction_rad), std::sin(o.forearm_direction_rad),
+                           pcols, origin_px};
     int cut_t = std::numeric_limits<int>::max();  // crop pixels with t > cut_t are background
     if (o.cut_forearm) {
       cut_t = std::numeric_limits<int>::min();  // no wrist: the hand's last row
@@ -226,6 +233,11 @@ void crop_hand(const cv::Mat& depth_in, cv::Point origin_px, const HandCropOptio
         }
         forearm_pixels = static_cast<int>(queue.size() - kept);
         queue.resize(kept);
+        // A hand side smaller than a hand is no hand: this blob is tried no further.
+        if (static_cast<int>(kept) < o.min_hand_pixels) {
+          largest_rejected = std::max(largest_rejected, static_cast<int>(kept));
+          continue;
+        }
       }
     }
     const int blob = static_cast<int>(queue.size());

@@ -26,9 +26,10 @@
 // neck (a hand alone) is kept whole; otherwise the blob's pixels beyond the cut are the forearm,
 // out of the hand's box and mean depth. Either way every reading beyond the cut (or beyond the
 // hand's last row) is background in the crop, also when keep_only_hand is false, so a forearm
-// that the hand occludes at the wrist (a separate blob) does not enter the crop either. A real forearm camera's frame meets the same assumptions: the forearm is a band at
-// least half as long as it is wide leaving the hand on the side away from the fingers, and the
-// palm is wider than the wrist. Fingers never make a neck (nothing distal of them is wider).
+// that the hand occludes at the wrist (a separate blob) does not enter the crop either. A real
+// forearm camera's frame meets the same assumptions: the forearm is a band at least half as long
+// as it is wide leaving the hand on the side away from the fingers, and the palm is wider than
+// the wrist. A finger is no neck: what lies distal of it is not wider.
 //
 // Resampling is nearest neighbour: crop pixel (i, j) takes the frame pixel that contains the
 // crop pixel's centre, frame (x, y) = box.x + floor((j + 0.5) * box.size / 96), same for rows, so no

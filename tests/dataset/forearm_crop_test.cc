@@ -23,7 +23,8 @@ struct Frames {
 
 class ForearmFrames {
  public:
-  ForearmFrames() : model_(HumanHandModel::load(default_human_hand_path(HandSide::kRight), HandSide::kRight)) {}
+  ForearmFrames()
+      : model_(HumanHandModel::load(default_human_hand_path(HandSide::kRight), HandSide::kRight)) {}
   Frames render(uint64_t seed) {
     const HandSample hand = sample_hand(PoseSamplerConfig{}, seed);
     pose_human_hand(model_, hand.pose, &posed_);
@@ -52,12 +53,14 @@ TEST(ForearmCrop, ForearmAppearsBelowTheHandInTheUncroppedFrame) {
   for (uint64_t i = 0; i < 10; ++i) {
     const Frames f = scenes.render(derive_sample_seed(16, 0, i));
     const cv::Mat1b added = (f.with_forearm > 0) & (f.hand_only == 0);
-    const cv::Rect hand_box = cv::boundingRect(f.hand_only > 0), forearm_box = cv::boundingRect(added);
+    const cv::Rect hand_box = cv::boundingRect(f.hand_only > 0),
+                   forearm_box = cv::boundingRect(added);
     // A forearm band at least half as wide as the hand, starting in the hand's lower half and
     // reaching further down than the hand.
     EXPECT_GT(cv::countNonZero(added), 2000) << "seed " << i;
     EXPECT_GT(forearm_box.width, hand_box.width / 4) << "seed " << i;
-    EXPECT_GT(forearm_box.y + forearm_box.height, hand_box.y + hand_box.height + 40) << "seed " << i;
+    EXPECT_GT(forearm_box.y + forearm_box.height, hand_box.y + hand_box.height + 40)
+        << "seed " << i;
     // Without the cut, the nearest blob takes it in: the forearm is attached to the hand.
     const CropResult uncut = crop_hand(f.with_forearm, options);
     ASSERT_TRUE(uncut.found);
@@ -71,7 +74,8 @@ TEST(ForearmCrop, ForearmAppearsBelowTheHandInTheUncroppedFrame) {
 // part of it, split off by a depth gap).
 struct CutStats {
   int frames = 0, cut_found = 0, box_close = 0, box_near = 0, hand_kept = 0;
-  double left_forearm = 0;  // mean over frames: crop foreground where the forearm-free frame is empty
+  double left_forearm =
+      0;  // mean over frames: crop foreground where the forearm-free frame is empty
 };
 
 CutStats compare_crops(int num_frames, const HandCropOptions& options, bool noise = false) {
@@ -84,14 +88,17 @@ CutStats compare_crops(int num_frames, const HandCropOptions& options, bool nois
     if (!alone.found || alone.hand_pixels != cv::countNonZero(f.hand_only > 0)) continue;
     // With noise, the frame with the forearm gets the generator's sensor noise; the reference stays
     // clean (noise splits some forearm-free hands into blobs, which makes a poor reference).
-    if (noise) apply_sensor_noise(SensorNoiseOptions{}, sr300_depth_intrinsics(), {0, 0}, seed, &f.with_forearm);
+    if (noise)
+      apply_sensor_noise(SensorNoiseOptions{}, sr300_depth_intrinsics(), {0, 0}, seed,
+                         &f.with_forearm);
     const CropResult cut = crop_hand(f.with_forearm, options);
     ++stats.frames;
     EXPECT_TRUE(cut.found) << "seed " << seed;
     if (!cut.found) continue;
     stats.cut_found += cut.forearm_pixels > 0;
     const CropBox a = alone.geometry.box, b = cut.geometry.box;
-    const int box_px = std::max({std::abs(a.x_px - b.x_px), std::abs(a.y_px - b.y_px), std::abs(a.size_px - b.size_px)});
+    const int box_px = std::max(
+        {std::abs(a.x_px - b.x_px), std::abs(a.y_px - b.y_px), std::abs(a.size_px - b.size_px)});
     stats.box_close += box_px <= 6;
     stats.box_near += box_px <= 16;
     stats.hand_kept += cut.hand_pixels >= 0.97 * alone.hand_pixels;
@@ -102,7 +109,9 @@ CutStats compare_crops(int num_frames, const HandCropOptions& options, bool nois
         ++foreground;
         const Eigen::Vector2d p = cut.geometry.crop_to_frame_px({c, r});
         const int x = int(std::lround(p.x())), y = int(std::lround(p.y()));
-        if (x >= 0 && y >= 0 && x < f.hand_only.cols && y < f.hand_only.rows && !(f.hand_only(y, x) > 0)) ++left;
+        if (x >= 0 && y >= 0 && x < f.hand_only.cols && y < f.hand_only.rows &&
+            !(f.hand_only(y, x) > 0))
+          ++left;
       }
     stats.left_forearm += double(left) / std::max(1, foreground);
   }

@@ -374,8 +374,8 @@ TEST(Generator, WindowRenderCropsLikeTheFullFrame) {
 
 TEST(Generator, HumanBackFaceCullingKeepsTheImageForSampledHands) {
   // human.cull_back_faces (default on) assumes the forearm camera never looks into the WebXR
-  // hand's open wrist (with the forearm, which is closed, in the frame as the generator draws it): then back faces are always hidden behind front faces and skipping them
-  // changes no pixel (up to edge-on faces at the silhouette and LBS self-intersections).
+  // hand's open wrist (drawn with the forearm, a closed mesh, as the generator does): then back
+  // faces are always hidden behind front faces and skipping them changes no pixel (up to edge-on faces at the silhouette and LBS self-intersections).
   const DatasetConfig config = tiny_config();
   ASSERT_TRUE(config.human_cull_back_faces);
   const auto models = tiny_models();

@@ -19,7 +19,8 @@ namespace {
 double signed_volume(const TriangleMesh& mesh) {
   double volume = 0.0;
   for (const Eigen::Vector3i& t : mesh.triangles) {
-    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
+    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>(),
+                          b = mesh.vertices[t[1]].cast<double>(),
                           c = mesh.vertices[t[2]].cast<double>();
     volume += a.dot(b.cross(c)) / 6.0;
   }
@@ -35,7 +36,8 @@ TEST(Forearm, MeshIsClosedAndConsistentlyWound) {
     for (int e = 0; e < 3; ++e) ++directed[{t[e], t[(e + 1) % 3]}];
   for (const auto& [edge, count] : directed) {
     EXPECT_EQ(count, 1) << edge.first << "->" << edge.second;
-    EXPECT_EQ(directed.count({edge.second, edge.first}), 1u) << "open edge " << edge.first << "-" << edge.second;
+    EXPECT_EQ(directed.count({edge.second, edge.first}), 1u)
+        << "open edge " << edge.first << "-" << edge.second;
   }
   EXPECT_GT(signed_volume(mesh), 0.0) << "triangles wound inward";
 }
@@ -46,10 +48,12 @@ TEST(Forearm, VolumeAndExtentsFollowTheShapeAndTheScale) {
   const int segments = 96;
   make_forearm_mesh(shape, 1.0, &mesh, segments, 40);
   // Truncated elliptic cone with linearly varying semi-axes a(t), b(t):
-  //   V = pi L (a0 b0 + (a0 b1 + a1 b0) / 2 + a1 b1) / 3,  plus the half-ellipsoid 2/3 pi a0 b0 dome.
+  //   V = pi L (a0 b0 + (a0 b1 + a1 b0) / 2 + a1 b1) / 3,  plus the half-ellipsoid 2/3 pi a0 b0
+  //   dome.
   const double a0 = shape.wrist_width_m / 2, b0 = shape.wrist_thickness_m / 2;
   const double a1 = shape.elbow_width_m / 2, b1 = shape.elbow_thickness_m / 2;
-  const double cone = std::numbers::pi * shape.length_m * (a0 * b0 + (a0 * b1 + a1 * b0) / 2 + a1 * b1) / 3;
+  const double cone =
+      std::numbers::pi * shape.length_m * (a0 * b0 + (a0 * b1 + a1 * b0) / 2 + a1 * b1) / 3;
   const double dome = 2.0 / 3.0 * std::numbers::pi * a0 * b0 * shape.dome_m;
   // The inscribed polygon and the 4-band dome lose a little: within 2%.
   EXPECT_NEAR(signed_volume(mesh), cone + dome, 0.02 * (cone + dome));
@@ -88,7 +92,8 @@ TEST(Forearm, BadSizesNameTheField) {
     validate_forearm_shape(shape, "human.forearm");
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("human.forearm: elbow_width_m = -0.01"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("human.forearm: elbow_width_m = -0.01"), std::string::npos)
+        << e.what();
   }
   shape = ForearmShape{};
   shape.length_m = std::nan("");
