@@ -18,6 +18,7 @@ robot:
 
 human:
   cull_back_faces: false  # the wider wrist ranges may show the wrist from the hand's side
+  forearm: {enabled: true}  # the default sizes (render/forearm.h)
 
 pose_sampler:
   wrist: {flexion_rad: [-0.8, 0.8], deviation_rad: [-0.4, 0.4], roll_rad: [-0.5, 0.5]}
