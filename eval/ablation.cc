@@ -6,7 +6,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <thread>
 
 #include "core/config_reader.h"
@@ -76,7 +75,6 @@ AblationConfig read_ablation_config(const std::string& path) {
   c.seed = root.get<uint64_t>("seed", c.seed);
   c.threads = root.get_at_least("threads", c.threads, 0);
   c.common_overrides_yaml = map_yaml(root, "common_overrides");
-  const std::regex name_re("[a-z0-9_]+");
   auto read_list = [&](const std::string& key, bool required) {
     const YAML::Node list = root.get<YAML::Node>(key, YAML::Node());
     if (!list.IsDefined() || list.IsNull()) {
@@ -91,7 +89,10 @@ AblationConfig read_ablation_config(const std::string& path) {
   };
   auto check_name = [&](ConfigReader& r) {
     const std::string name = r.require<std::string>("name");
-    if (!std::regex_match(name, name_re))
+    const bool valid = !name.empty() && std::all_of(name.begin(), name.end(), [](char ch) {
+      return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+    });
+    if (!valid)
       throw Error(str(r.origin(), ": name '", name, "' must be lower-case letters, digits and _"));
     return name;
   };
