@@ -13,6 +13,7 @@
 #include "dataset/dataset_config.h"
 #include "dataset/generator.h"
 #include "eval/evaluation_report.h"
+#include "eval/report_doc.h"
 #include "train/loop/trainer.h"
 
 namespace transteleop {
@@ -21,21 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw Error(str("'", path, "': cannot open"));
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text;
-    if (!f) throw Error(str("'", tmp, "': cannot write"));
-  }
-  fs::rename(tmp, path);
-}
 
 std::string existing_file(const std::string& base_dir, const std::string& path,
                           const std::string& where) {
@@ -67,7 +53,7 @@ std::string map_yaml(ConfigReader& r, const std::string& key) {
 AblationConfig read_ablation_config(const std::string& path) {
   AblationConfig c;
   c.path = path;
-  c.text = read_text(path);
+  c.text = read_text_file(path, "ablation config");
   const std::string base = fs::path(path).parent_path().string();
   ConfigReader root = ConfigReader::parse(c.text, path);
   c.dataset = {"main", existing_file(base, root.require<std::string>("dataset"), root.where() + " dataset")};
@@ -128,7 +114,7 @@ AblationConfig read_ablation_config(const std::string& path) {
 std::string compose_run_config(const AblationConfig& c, const AblationRun& run) {
   YAML::Node cfg;
   try {
-    cfg = YAML::Load(read_text(run.config_path));
+    cfg = YAML::Load(read_text_file(run.config_path, "train config"));
     if (!c.common_overrides_yaml.empty()) cfg = merged(cfg, YAML::Load(c.common_overrides_yaml));
     YAML::Node over = run.overrides_yaml.empty() ? YAML::Node() : YAML::Load(run.overrides_yaml);
     if (over.IsMap()) cfg = merged(cfg, over);
@@ -323,13 +309,13 @@ namespace {
 // ablation); Error naming the file when it differs.
 void write_or_check(const std::string& path, const std::string& text, const std::string& what) {
   if (fs::exists(path)) {
-    if (read_text(path) != text)
+    if (read_text_file(path, "file") != text)
       throw Error(str("'", path, "' holds another ", what,
                       " than this ablation config makes: this output directory was made by "
                       "another config (or an edited one); choose another --out"));
     return;
   }
-  write_text(path, text);
+  write_text_atomically(path, text);
 }
 
 // The radians-against-normalised finding: both compact Transteleops, overall and on the joints
@@ -448,7 +434,7 @@ AblateResult run_ablation(const AblateOptions& o) {
               "; rerun the same command to resume"));
       return {false, ""};
     }
-    write_text(dir + "/DONE", str("finished at step ", r.global_step, "\n"));
+    write_text_atomically(dir + "/DONE", str("finished at step ", r.global_step, "\n"));
   }
 
   // 3. Evaluation: every run on the main test split, then on each generalisation set.

@@ -56,15 +56,6 @@ std::string md_cell(const std::string& s) {
   return out;
 }
 
-void write_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    if (!f) throw Error(str("'", tmp, "': cannot write"));
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 }  // namespace
 
@@ -206,12 +197,22 @@ std::string ReportDoc::html(const std::string& folder) const {
   return s;
 }
 
+void write_text_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    if (!f) throw Error(str("'", tmp, "': cannot write (is the disk full?)"));
+  }
+  std::filesystem::rename(tmp, path);
+}
+
 void write_report_doc(const std::string& folder, const ReportDoc& doc) {
   // Both texts first, so a missing figure leaves neither file half-updated.
   const std::string md = doc.markdown(), html = doc.html(folder);
   std::filesystem::create_directories(folder);
-  write_atomically(folder + "/report.md", md);
-  write_atomically(folder + "/report.html", html);
+  write_text_atomically(folder + "/report.md", md);
+  write_text_atomically(folder + "/report.html", html);
 }
 
 }  // namespace transteleop

@@ -42,6 +42,10 @@ class ReportDoc {
   std::vector<ReportBlock> blocks_;
 };
 
+// Writes `text` to path + ".tmp", then renames it to `path`, so a reader never sees half a file.
+// Error naming the file when it cannot be written. eval/'s one way to write its text files.
+void write_text_atomically(const std::string& path, const std::string& text);
+
 // Writes folder/report.md and folder/report.html (each through a temporary file and a rename).
 void write_report_doc(const std::string& folder, const ReportDoc& doc);
 

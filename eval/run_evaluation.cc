@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/plot/plot.h"
 #include "core/progress.h"
+#include "eval/report_doc.h"
 #include "train/data/pair_dataset.h"
 
 namespace transteleop {
@@ -44,15 +45,6 @@ void write_gallery(const std::string& path, const SplitPredictions& p) {
   plot::write_image_grid(path, grid);
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text;
-    if (!f) throw Error(str("'", tmp, "': cannot write"));
-  }
-  fs::rename(tmp, path);
-}
 
 // run.txt: "key value" lines.
 std::string run_text(const RunMetrics& m) {
@@ -155,7 +147,7 @@ RunEvaluation evaluate_run(const RunEvaluationOptions& o) {
     fs::create_directories(entry);
     if (has_gallery) write_gallery(entry + "/gallery.png", predictions);
     write_frame_errors_csv(entry + "/frame_errors.csv", r.errors);
-    write_text(entry + "/run.txt", run_text(r.metrics));  // last: marks the entry complete
+    write_text_atomically(entry + "/run.txt", run_text(r.metrics));  // last: marks the entry complete
     if (has_gallery) r.gallery_png = fs::absolute(entry + "/gallery.png").string();
   } else if (has_gallery) {
     const std::string tmp = (fs::temp_directory_path() / ("tt-gallery-" + r.label + ".png")).string();
