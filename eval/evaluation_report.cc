@@ -1,6 +1,7 @@
 #include "eval/evaluation_report.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 
@@ -170,7 +171,11 @@ void add_evaluation_section(const std::vector<RunEvaluation>& runs,
     if (r.gallery_png.empty()) continue;
     if (!any_gallery) doc->heading("Generated images", 3);
     any_gallery = true;
-    const std::string file = "figures/" + o.figure_prefix + "gallery_" + r.label + ".png";
+    // The label may hold any character (--names): the file name keeps the safe ones.
+    std::string stem = r.label;
+    for (char& ch : stem)
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_') ch = '_';
+    const std::string file = "figures/" + o.figure_prefix + "gallery_" + stem + ".png";
     fs::copy_file(r.gallery_png, o.out_dir + "/" + file, fs::copy_options::overwrite_existing);
     doc->figure(file, r.label +
                           ": human input, STN-warped input (models with the STN), generated robot "

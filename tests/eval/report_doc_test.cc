@@ -94,6 +94,19 @@ TEST(EvaluationReportTest, SummaryRowsCarryTheMetricsAndTheirIntervals) {
   for (const char* f : {"fig5a_max_joint_17", "fig5a_max_joint_22", "fig5b_max_keypoint_axis",
                         "fig5b_max_keypoint_euclidean", "fig5c_joint_mae"})
     EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/figures/" + f + ".png")) << f;
+  // A gallery is copied under a file name made safe from the run's label.
+  const std::string png = o.out_dir + "/g.png";
+  plot::ImageGrid grid;
+  grid.title = "g";
+  grid.column_titles = {"input"};
+  grid.rows.push_back({"frame 0", {plot::GridImage{2, 2, {0.f, 1.f, -1.f, 0.5f}}}});
+  plot::write_image_grid(png, grid);
+  RunEvaluation named = r;
+  named.label = "a/b c";
+  named.gallery_png = png;
+  add_evaluation_section({named}, o, &doc);
+  EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/figures/gallery_a_b_c.png"));
+
   RunEvaluation fewer = r;
   fewer.label = "fewer";
   fewer.metrics.frames = 39;
