@@ -61,18 +61,11 @@ std::string md_cell(const std::string& s) {
 
 void ReportDoc::heading(const std::string& text, int level) {
   TT_CHECK(level >= 1 && level <= 4, "heading level ", level);
-  ReportBlock b;
-  b.kind = ReportBlock::Kind::kHeading;
-  b.level = level;
-  b.text = text;
-  blocks_.push_back(std::move(b));
+  blocks_.push_back({.kind = ReportBlock::Kind::kHeading, .level = level, .text = text});
 }
 
 void ReportDoc::paragraph(const std::string& text) {
-  ReportBlock b;
-  b.kind = ReportBlock::Kind::kParagraph;
-  b.text = text;
-  blocks_.push_back(std::move(b));
+  blocks_.push_back({.kind = ReportBlock::Kind::kParagraph, .text = text});
 }
 
 void ReportDoc::table(std::vector<std::vector<std::string>> rows) {
@@ -81,29 +74,15 @@ void ReportDoc::table(std::vector<std::vector<std::string>> rows) {
     if (rows[r].size() != rows[0].size())
       throw Error(str("report table '", rows[0][0], "': row ", r, " has ", rows[r].size(),
                       " cells, the header ", rows[0].size()));
-  ReportBlock b;
-  b.kind = ReportBlock::Kind::kTable;
-  b.rows = std::move(rows);
-  blocks_.push_back(std::move(b));
+  blocks_.push_back({.kind = ReportBlock::Kind::kTable, .rows = std::move(rows)});
 }
 
 void ReportDoc::figure(const std::string& file, const std::string& caption) {
-  ReportBlock b;
-  b.kind = ReportBlock::Kind::kFigure;
-  b.file = file;
-  b.text = caption;
-  blocks_.push_back(std::move(b));
+  blocks_.push_back({.kind = ReportBlock::Kind::kFigure, .text = caption, .file = file});
 }
 
 void ReportDoc::pre(const std::string& text) {
-  ReportBlock b;
-  b.kind = ReportBlock::Kind::kPre;
-  b.text = text;
-  blocks_.push_back(std::move(b));
-}
-
-void ReportDoc::append(const ReportDoc& other) {
-  blocks_.insert(blocks_.end(), other.blocks_.begin(), other.blocks_.end());
+  blocks_.push_back({.kind = ReportBlock::Kind::kPre, .text = text});
 }
 
 std::string ReportDoc::markdown() const {

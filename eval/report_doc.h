@@ -13,9 +13,9 @@ struct ReportBlock {
   enum class Kind { kHeading, kParagraph, kTable, kFigure, kPre };
   Kind kind = Kind::kParagraph;
   int level = 2;                               // kHeading: 1..4
-  std::string text;                            // heading, paragraph, pre text; figure caption
-  std::vector<std::vector<std::string>> rows;  // kTable: the first row is the header
-  std::string file;                            // kFigure: PNG, relative to the report folder
+  std::string text = "";                       // heading, paragraph, pre text; figure caption
+  std::vector<std::vector<std::string>> rows = {};  // kTable: the first row is the header
+  std::string file = "";                       // kFigure: PNG, relative to the report folder
 };
 
 class ReportDoc {
@@ -28,7 +28,6 @@ class ReportDoc {
   void table(std::vector<std::vector<std::string>> rows);
   void figure(const std::string& file, const std::string& caption);
   void pre(const std::string& text);
-  void append(const ReportDoc& other);  // other's blocks (its title is dropped)
 
   const std::string& title() const { return title_; }
   const std::vector<ReportBlock>& blocks() const { return blocks_; }
