@@ -69,6 +69,7 @@ set(TT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Team shared/ folde
 add_subdirectory(core)
 add_subdirectory(render)
 add_subdirectory(nn)
+add_subdirectory(runtime)
 add_subdirectory(dataset)
 add_subdirectory(train)
 add_subdirectory(eval)

@@ -2,7 +2,7 @@
 file(GLOB TT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM TT_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 add_library(tt_cli STATIC ${TT_CLI_SOURCES})
-target_link_libraries(tt_cli PUBLIC tt_eval tt_train tt_dataset tt_nn tt_render tt_core PRIVATE tt_warnings)
+target_link_libraries(tt_cli PUBLIC tt_eval tt_train tt_dataset tt_runtime tt_nn tt_render tt_core PRIVATE tt_warnings)
 tt_precompile(tt_cli)
 add_executable(transteleop main.cc)
 target_link_libraries(transteleop PRIVATE tt_cli tt_warnings)
