@@ -24,6 +24,9 @@ struct ExecContext {
   bool training = true;  // BatchNorm uses batch statistics, Dropout drops
   bool fast = true;      // float layers use the blocked-GEMM path; false = simple reference loops
   bool bf16 = false;     // fast path feeds bf16 inputs to the matrix products (fp32 accumulate)
+  // The weights do not change between forwards (an inference engine): a layer converts its weights
+  // into its kernels' layouts at its first forward only, instead of at every forward.
+  bool frozen_weights = false;
   bool winograd = true;  // fp32 3x3 stride-1 convolutions (>= 16 channels) on Winograd kernels
   // The output tile of our Winograd kernels (nn/kernels/winograd.h): 0 = the one with the
   // fewer products for the map (winograd_tile_for), 2 or 3 = forced (benchmarks and tests).

@@ -25,14 +25,17 @@ void conv2d_winograd_forward(ExecContext& ctx, const ConvParams& L, const Tensor
   const WinogradGeometry g = winograd_geometry(L, x.shape(), tile);
   const int n = x.dim(0), threads = ctx.pool->num_threads();
   if (int64_t(s->W.size()) < g.weights_size()) s->W.resize(g.weights_size());
+  // Frozen weights (inference) are transformed once, at the first forward of this tile size.
+  const bool transform = !(ctx.frozen_weights && s->tile == g.m);
   s->tile = g.m;
   if (int64_t(s->V.size()) < winograd_v_size(g, n)) s->V.resize(winograd_v_size(g, n));
   float* V = s->V.data();
   Tensor& M = ctx.shared_scratch(1);
   M.resize({int(winograd_m_size(g, n))});
-  ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
-    winograd_transform_weights(g, L.W.data(), s->W.data(), int(o0), int(o1));
-  });
+  if (transform)
+    ctx.pool->parallel_for(L.out_channels, [&](int64_t o0, int64_t o1, int) {
+      winograd_transform_weights(g, L.W.data(), s->W.data(), int(o0), int(o1));
+    });
   ctx.pool->parallel_for(n, [&](int64_t n0, int64_t n1, int t) {
     winograd_input_transform(ctx.workspace(t).winograd, g, n, x.data(), V, int(n0), int(n1));
   });

@@ -50,8 +50,9 @@ void conv_primitive_layer_forward(ExecContext& ctx, const ConvParams& L, const C
                                   const Tensor& x, Tensor* y, ConvPrimitiveWeights* w) {
   const Shape xs = x.shape(), ys = y->shape();
   const int64_t x_img = int64_t(xs[1]) * xs[2] * xs[3], hw = int64_t(ys[2]) * ys[3], y_img = ys[1] * hw;
-  conv_primitive_prepare_weights(ctx.workspace(0).conv_primitives, s, ctx.pool->num_threads(), L.W.data(), w,
-                                 backward_on_primitives(ctx, s));
+  if (!(ctx.frozen_weights && w->prepared))
+    conv_primitive_prepare_weights(ctx.workspace(0).conv_primitives, s, ctx.pool->num_threads(), L.W.data(), w,
+                                   backward_on_primitives(ctx, s));
   ConvPrimitiveShape whole;
   if (whole_batch_call(ctx, s, &whole)) {
     conv_primitive_forward(ctx.workspace(0).conv_primitives, whole, x.data(), *w, y->data());
