@@ -1,0 +1,233 @@
+#include "runtime/engine.h"
+
+#include <cstring>
+#include <vector>
+
+#include "core/error.h"
+#include "core/thread_pool.h"
+#include "nn/exec_context.h"
+#include "nn/kernels/gemm.h"
+#include "nn/layers/affine_grid.h"
+#include "nn/layers/conv2d.h"
+#include "nn/layers/grid_sample.h"
+#include "nn/layers/max_pool2d.h"
+#include "nn/layers/reflection_pad2d.h"
+#include "nn/layers/tensor_ops.h"
+#include "runtime/gemv.h"
+#include "runtime/thin_conv.h"
+
+namespace transteleop {
+
+bool cpu_has_native_bf16() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512bf16") || __builtin_cpu_supports("amx-bf16");
+}
+
+namespace {
+
+// Rounds x to bf16 in place (round to nearest even), leaving fp32 values that are bf16-exact.
+void round_to_bf16(ExecContext& ctx, Tensor* x, std::vector<uint16_t>* bits) {
+  if (bits->size() < size_t(x->size())) bits->resize(size_t(x->size()));
+  ctx.pool->parallel_for(x->size(), [&](int64_t b, int64_t e, int) {
+    convert_to_bf16(x->data() + b, e - b, bits->data() + b);
+    for (int64_t i = b; i < e; ++i) {
+      const uint32_t u = uint32_t((*bits)[size_t(i)]) << 16;
+      std::memcpy(x->data() + i, &u, 4);
+    }
+  }, 1 << 14);
+}
+
+}  // namespace
+
+struct InferenceEngine::Impl {
+  // One folded layer ready to run: a conv on nn's Conv2d (its backend chosen as in training), or a
+  // linear layer on the GEMM kernels with the bf16 weights converted once.
+  struct Layer {
+    const FoldedLayer* spec = nullptr;
+    std::unique_ptr<Conv2d> conv;
+    Conv2d::Cache conv_cache;
+    ReflectionPad2d pad{0};
+    ReflectionPad2d::Cache pad_cache;
+    Tensor padded, out;
+    std::vector<uint16_t> weight_bf16;  // linear layers of a bf16 model
+    bool thin = false;  // runtime/thin_conv.h instead of nn's Conv2d
+  };
+
+  Impl(InferenceModel m, const EngineOptions& o)
+      : model(std::move(m)),
+        pool(o.threads < 1 ? 1 : o.threads),
+        ctx(&pool),
+        grid_maker(model.net.image_size, model.net.image_size) {
+    if (o.threads < 1 || o.threads > 256)
+      throw Error(str("inference engine: threads = ", o.threads, ", expected 1..256"));
+    bf16 = model.precision == ModelPrecision::kBf16;
+    emulate = bf16 && (o.force_bf16_emulation || !cpu_has_native_bf16());
+    forced = o.force_bf16_emulation;
+    ctx.training = false;
+    ctx.frozen_weights = true;
+    ctx.fast = true;
+    ctx.bf16 = bf16 && !emulate;
+    const std::vector<FoldedLayer> want = expected_layers(model.net);
+    if (want.size() != model.layers.size())
+      throw Error(str("inference engine: the model has ", model.layers.size(), " layers, its structure ",
+                      want.size()));
+    for (size_t i = 0; i < want.size(); ++i) {
+      const FoldedLayer& spec = model.layers[i];
+      if (spec.name != want[i].name || spec.kind != want[i].kind || spec.in != want[i].in ||
+          spec.out != want[i].out)
+        throw Error(str("inference engine: layer ", i, " is '", spec.name, "', the structure needs '",
+                        want[i].name, "'"));
+      Layer L;
+      L.spec = &spec;
+      if (spec.kind == FoldedLayer::Kind::kConv) {
+        L.conv = std::make_unique<Conv2d>(spec.in, spec.out, spec.kernel, spec.stride, spec.pad, true);
+        L.conv->W.copy_from(spec.weight);
+        L.conv->b.copy_from(spec.bias);
+        L.pad = ReflectionPad2d(spec.reflect_pad);
+        L.thin = (spec.in < 16 || spec.out < 16) && spec.stride == 1 && spec.pad == 0;
+      } else if (bf16) {
+        L.weight_bf16.resize(size_t(spec.weight.size()));
+        convert_to_bf16(spec.weight.data(), spec.weight.size(), L.weight_bf16.data());
+      }
+      layers.push_back(std::move(L));
+    }
+    const int S = model.net.image_size;
+    input.resize({1, 1, S, S});
+    input.zero();
+    std::vector<float> warm(size_t(model.joints()));
+    run(input.data(), warm.data());  // builds every primitive and buffer
+  }
+
+  Layer& next() { return layers[cursor++]; }
+
+  // y = act(conv(reflect_pad(x)))
+  const Tensor& conv(const Tensor& x) {
+    Layer& L = next();
+    const Tensor* in = &x;
+    if (L.spec->reflect_pad > 0) {
+      L.pad.forward(ctx, x, &L.padded, &L.pad_cache);
+      in = &L.padded;
+    }
+    if (emulate || (bf16 && L.thin)) {
+      if (in != &L.padded) {
+        L.padded.copy_from(x);
+        in = &L.padded;
+      }
+      round_to_bf16(ctx, &L.padded, &bits);
+    }
+    if (L.thin) {
+      const FoldedLayer& s = *L.spec;
+      const int H = in->dim(2), W = in->dim(3), k = s.kernel;
+      L.out.resize({1, s.out, H - k + 1, W - k + 1});
+      ctx.pool->parallel_for(s.out, [&](int64_t o0, int64_t o1, int) {
+        thin_conv_forward(in->data(), s.in, H, W, s.weight.data(), s.bias.data(), k, o0, o1, L.out.data());
+      });
+    } else {
+      L.conv->forward(ctx, *in, &L.out, &L.conv_cache);
+    }
+    activation_forward(ctx, L.spec->act, &L.out);
+    return L.out;
+  }
+
+  // y = act(x W^T + b), x (1, in), on the engine's matrix-vector kernels (runtime/gemv.h).
+  const Tensor& linear(const Tensor& x) {
+    Layer& L = next();
+    const FoldedLayer& s = *L.spec;
+    TT_CHECK(x.size() == s.in, "engine: ", s.name, " input ", x.shape());
+    L.out.resize({1, s.out});
+    const float* xd = x.data();
+    if (bf16 && emulate) {
+      L.padded.copy_from(x);
+      round_to_bf16(ctx, &L.padded, &bits);
+      xd = L.padded.data();
+    } else if (bf16) {
+      if (x_bf16.size() < size_t(s.in)) x_bf16.resize(size_t(s.in));
+      convert_to_bf16(x.data(), s.in, x_bf16.data());
+    }
+    float* y = L.out.data();
+    const uint16_t* w16 = L.weight_bf16.data();
+    ctx.pool->parallel_for(s.out, [&](int64_t o0, int64_t o1, int) {
+      if (!bf16)
+        gemv_f32(s.weight.data(), xd, s.bias.data(), s.in, o0, o1, y);
+      else if (emulate)
+        gemv_bf16_emulated(w16, xd, s.bias.data(), s.in, o0, o1, y);
+      else
+        gemv_bf16_native(w16, x_bf16.data(), s.bias.data(), s.in, o0, o1, y);
+    }, 8);
+    activation_forward(ctx, s.act, &L.out);
+    return L.out;
+  }
+
+  void run(const float* image, float* joints_rad) {
+    const int S = model.net.image_size;
+    if (image != input.data()) std::memcpy(input.data(), image, sizeof(float) * size_t(S) * S);
+    cursor = 0;
+    const Tensor* x = &input;
+    if (model.net.use_stn) {
+      conv(input);  // loc1
+      pool2.forward(ctx, layers[0].out, &p1, &pool_cache1);
+      activation_forward(ctx, Activation::kReLU, &p1);
+      conv(p1);  // loc2
+      pool2.forward(ctx, layers[1].out, &p2, &pool_cache2);
+      activation_forward(ctx, Activation::kReLU, &p2);
+      flatten_forward(p2, &flat);
+      const Tensor& h1 = linear(flat);
+      const Tensor& h2 = linear(h1);
+      const Tensor& theta = linear(h2);
+      grid_maker.forward(ctx, theta, &grid);
+      sampler.forward(ctx, input, grid, &warped, &sampler_cache);
+      x = &warped;
+    }
+    const int downs = 5;  // stem + 4 stride-2 convs
+    for (int i = 0; i < downs; ++i) x = &conv(*x);
+    for (int r = 0; r < model.net.residual_blocks; ++r) {
+      const Tensor& h = conv(*x);
+      const Tensor& b = conv(h);
+      Tensor& sum = res_out[r % 2];
+      add_forward(ctx, *x, b, &sum);
+      x = &sum;
+    }
+    flatten_forward(*x, &flat2);
+    const Tensor* z = &flat2;
+    while (cursor < layers.size()) z = &linear(*z);
+    std::memcpy(joints_rad, z->data(), sizeof(float) * size_t(model.joints()));
+  }
+
+  InferenceModel model;
+  ThreadPool pool;
+  ExecContext ctx;
+  bool bf16 = false, emulate = false, forced = false;
+  std::vector<Layer> layers;
+  size_t cursor = 0;
+  Tensor input, p1, p2, flat, grid, warped, flat2;
+  Tensor res_out[2];
+  std::vector<uint16_t> bits, x_bf16;
+  MaxPool2d pool2{2, 2};
+  MaxPool2d::Cache pool_cache1, pool_cache2;
+  AffineGrid grid_maker{1, 1};
+  GridSample sampler;
+  GridSample::Cache sampler_cache;
+};
+
+InferenceEngine::InferenceEngine(InferenceModel model, const EngineOptions& options) {
+  impl_ = std::make_unique<Impl>(std::move(model), options);
+}
+
+InferenceEngine::~InferenceEngine() = default;
+
+void InferenceEngine::run(const float* input, float* joints_rad) { impl_->run(input, joints_rad); }
+const InferenceModel& InferenceEngine::model() const { return impl_->model; }
+bool InferenceEngine::bf16_emulated() const { return impl_->emulate; }
+int InferenceEngine::threads() const { return impl_->pool.num_threads(); }
+const Tensor* InferenceEngine::warped_input() const {
+  return impl_->model.net.use_stn ? &impl_->warped : nullptr;
+}
+
+std::string InferenceEngine::precision_description() const {
+  if (!impl_->bf16) return "fp32";
+  if (!impl_->emulate) return "bf16 (native: AVX512-BF16 dot products)";
+  return impl_->forced ? "bf16 (emulated in fp32: forced)"
+                       : "bf16 (emulated in fp32: this CPU has no AVX512-BF16 or AMX)";
+}
+
+}  // namespace transteleop

@@ -1,0 +1,51 @@
+// The single-frame inference engine: runs a frozen model (runtime/model_file.h) on one network
+// input at a time, on nn/'s forward kernels, at the precision of the file.
+//
+// Every buffer, kernel primitive and bf16 weight copy is made at construction, which also runs one
+// warm-up frame, so run() allocates nothing (tests/runtime/engine_test.cc checks it).
+// bf16 models: where the CPU has AVX512-BF16 (or AMX), the products take bf16 operands on oneDNN's
+// bf16 kernels with fp32 accumulation; elsewhere (or when forced) they are emulated: each layer's
+// input is rounded to bf16 and multiplied in fp32 by the bf16-exact weights, which computes the
+// same products up to the order of the fp32 sums.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "runtime/inference_model.h"
+
+namespace transteleop {
+
+struct EngineOptions {
+  int threads = 1;
+  bool force_bf16_emulation = false;  // a bf16 model runs the emulated path on any CPU (tests)
+};
+
+// Whether this CPU has native bf16 dot products (AVX512-BF16 or AMX-BF16).
+bool cpu_has_native_bf16();
+
+class InferenceEngine {
+ public:
+  explicit InferenceEngine(InferenceModel model, const EngineOptions& options = {});
+  ~InferenceEngine();
+  InferenceEngine(const InferenceEngine&) = delete;
+  InferenceEngine& operator=(const InferenceEngine&) = delete;
+
+  // input: the (S, S) network input, row-major, in [-1, 1]; joints_rad: J values, written, in
+  // model().info.joint_names order.
+  void run(const float* input, float* joints_rad);
+
+  const InferenceModel& model() const;
+  // "fp32", "bf16 (native AVX512-BF16)" or "bf16 (emulated: ...)".
+  std::string precision_description() const;
+  bool bf16_emulated() const;
+  int threads() const;
+  // The STN-warped input of the last run (1, 1, S, S), or null without the STN.
+  const Tensor* warped_input() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace transteleop
