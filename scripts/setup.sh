@@ -34,7 +34,8 @@ packages=(
   libyaml-cpp-dev libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev libdnnl-dev libopenblas-dev libopenmpi-dev openmpi-bin
   libplplot-dev plplot-driver-cairo fonts-dejavu-core chromium
-  python3-torch python3-numpy python3-h5py
+  libonnx-dev libprotobuf-dev
+  python3-torch python3-numpy python3-h5py python3-onnx
 )
 missing=()
 for p in "${packages[@]}"; do
