@@ -4,7 +4,9 @@
 # 1. installs the Debian packages the project needs (only the missing ones; idempotent),
 # 2. fetches the human hand mesh (WebXR generic-hand, MIT) from the npm registry into
 #    .cache/assets/ and checks its SHA-256 digests against scripts/assets.sha256, and (unless
-#    --cli) playwright-core for the browser tests into .cache/node/ (scripts/setup_browser.sh),
+#    --cli) playwright-core for the browser tests into .cache/node/ (scripts/setup_browser.sh)
+#    and onnxruntime-node for the ONNX export's tests into .cache/node/onnxruntime/
+#    (scripts/setup_onnxruntime.sh),
 # 3. configures and builds with CMake + Ninja (--asan: an ASan+UBSan build of the tests and the
 #    CLI in build-asan/, for this CPU as the Release build is, so the sanitizers see the AVX2 and
 #    AVX-512 kernels; --cli: only the transteleop command, which is all the demo runs).
@@ -20,7 +22,7 @@ for arg in "$@"; do
     --asan) asan=1 ;;
     --no-build) build=0 ;;
     --cli) cli_only=1 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$arg' (valid: --asan, --cli, --no-build)" >&2; exit 2 ;;
   esac
 done
@@ -78,6 +80,11 @@ fi
 # --- the browser check's driver (tests only): playwright-core from the npm registry -------------
 if ((!cli_only)); then
   "$root/scripts/setup_browser.sh" || fail "the browser check's setup (scripts/setup_browser.sh)"
+fi
+
+# --- ONNX Runtime for the ONNX export's tests (tests only): onnxruntime-node from the npm registry
+if ((!cli_only)); then
+  "$root/scripts/setup_onnxruntime.sh" || fail "ONNX Runtime's setup (scripts/setup_onnxruntime.sh)"
 fi
 
 # --- build --------------------------------------------------------------------------------------
