@@ -1,15 +1,18 @@
 // Test support for the runtime tests: depth frames with a "hand" that crop_hand finds (a flat
 // disc facing the camera, nearer than anything else) in an SR300-sized 16-bit frame in mm; the
-// Shadow hand's joints and limits.
+// Shadow hand's joints and limits; a simple deterministic predictor standing in for the network.
 #pragma once
 
 #include <algorithm>
+#include <functional>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
 #include "render/shadow_builtin.h"
+#include "runtime/hand_pipeline.h"
 
 namespace transteleop::testing {
 
@@ -40,5 +43,41 @@ struct ShadowJoints {
     return int(std::find(names.begin(), names.end(), name) - names.begin());
   }
 };
+
+// The stand-in network: with c the fraction of the (S, S) crop that is foreground (< +1) and
+// the mean normalized depth m of that foreground, joint j = lower + (upper - lower) *
+// clamp(c (0.5 + 0.05 j) + 0.1 m, 0, 1); so J1 (listed after J2) tends to exceed J2 and the
+// coupling has work to do.
+inline void coverage_joints(const float* input, int size_px, const ShadowJoints& joints,
+                            float* out) {
+  int n = 0;
+  double sum = 0.0;
+  for (int i = 0; i < size_px * size_px; ++i)
+    if (input[i] < 1.0f) ++n, sum += input[i];
+  const double c = double(n) / double(size_px * size_px);
+  const double m = n ? sum / n : 0.0;
+  for (size_t j = 0; j < joints.names.size(); ++j) {
+    const double u = std::clamp(c * (0.5 + 0.05 * double(j)) + 0.1 * m, 0.0, 1.0);
+    out[j] = float(joints.lower[j] + (joints.upper[j] - joints.lower[j]) * u);
+  }
+}
+
+// A HandPredictor on coverage_joints; after each call, on_call(call index, joints) may change
+// the output, throw, or advance a manual clock (a known inference time).
+inline HandPredictor coverage_predictor(
+    std::function<void(int64_t call, float* joints)> on_call = {}) {
+  const ShadowJoints joints;
+  auto calls = std::make_shared<int64_t>(0);
+  HandPredictor p;
+  p.joint_names = joints.names;
+  p.lower_rad = joints.lower;
+  p.upper_rad = joints.upper;
+  p.input_size_px = 96;
+  p.predict = [joints, calls, on_call](const float* input, float* out) {
+    coverage_joints(input, 96, joints, out);
+    if (on_call) on_call((*calls)++, out);
+  };
+  return p;
+}
 
 }  // namespace transteleop::testing
