@@ -65,6 +65,8 @@ struct InferenceEngine::Impl {
     forced = o.force_bf16_emulation;
     ctx.training = false;
     ctx.frozen_weights = true;
+    // At batch 1 our Winograd kernels lose to oneDNN's direct primitives (docs/performance.md).
+    ctx.winograd = false;
     ctx.fast = true;
     ctx.bf16 = bf16 && !emulate;
     const std::vector<FoldedLayer> want = expected_layers(model.net);

@@ -37,6 +37,7 @@ tt_test_binary(train_tests train tt_train)
 add_dependencies(train_tests transteleop)
 tt_test_binary(eval_tests eval tt_eval)
 tt_test_binary(cli_tests cli tt_cli)
+add_dependencies(cli_tests transteleop)
 tt_test_binary(runtime_tests runtime tt_runtime)
 add_dependencies(runtime_tests transteleop)
 

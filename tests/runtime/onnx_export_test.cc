@@ -5,6 +5,7 @@
 // joint angles must match, to 1e-4, a reference forward of the same weights written here from
 // nn/'s layers in double (the layer semantics of runtime/inference_model.h). A missing
 // python3-onnx, node or onnxruntime-node fails the test and names the setup script.
+#include "runtime/engine.h"
 #include "runtime/onnx_export.h"
 
 #include <gtest/gtest.h>
@@ -324,6 +325,15 @@ void check_export_matches_reference(const InferenceModel& m) {
   const std::vector<std::vector<double>> want = reference_outputs(m, inputs);
   const std::vector<std::vector<float>> got = run_onnxruntime(path, inputs, dir);
   EXPECT_LE(max_difference(got, want), kTolerance);
+  // Our engine on the same inputs: ONNX Runtime's joints match it to 1e-4 (the bound).
+  InferenceEngine engine(m);
+  std::vector<std::vector<double>> ours;
+  for (const std::vector<float>& x : inputs) {
+    std::vector<float> j(size_t(m.joints()));
+    engine.run(x.data(), j.data());
+    ours.emplace_back(j.begin(), j.end());
+  }
+  EXPECT_LE(max_difference(got, ours), 1e-4);
   // The comparison means something: the joints are of order one and differ between inputs.
   double largest = 0, spread = 0;
   for (size_t j = 0; j < want[0].size(); ++j) {
