@@ -12,6 +12,10 @@ option(TT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 option(TT_WERROR "Treat warnings as errors on project targets" ON)
 option(TT_NATIVE "Tune for the build machine (-march=native)" ON)
 option(TT_PCH "Precompile the standard library, Eigen and GoogleTest headers" ON)
+# The robot's computer: only core/, render/, nn/, runtime/ and a `transteleop` with the runtime
+# subcommands (infer, hand), without the trainer, the dataset factory, the evaluation, MPI, ONNX
+# or the tests (docs/runtime.md). `cmake --install` puts it and configs/runtime/ in the prefix.
+option(TT_RUNTIME_ONLY "Build only the runtime and its CLI subcommands" OFF)
 
 if(TT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -70,11 +74,18 @@ add_subdirectory(core)
 add_subdirectory(render)
 add_subdirectory(nn)
 add_subdirectory(runtime)
-add_subdirectory(dataset)
-add_subdirectory(train)
-add_subdirectory(eval)
+if(NOT TT_RUNTIME_ONLY)
+  add_subdirectory(dataset)
+  add_subdirectory(train)
+  add_subdirectory(eval)
+endif()
 add_subdirectory(cli)
 
-enable_testing()
-add_subdirectory(tests)
-add_subdirectory(bench)
+install(TARGETS transteleop RUNTIME DESTINATION bin)
+install(DIRECTORY configs/runtime DESTINATION share/transteleop/configs)
+
+if(NOT TT_RUNTIME_ONLY)
+  enable_testing()
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()

@@ -18,6 +18,7 @@ struct Subcommand {
 };
 
 const Subcommand kSubcommands[] = {
+#ifndef TT_RUNTIME_ONLY
     {"dataset", "make, import and inspect paired human/robot HDF5 shards (generate, inspect, import-bighand)",
      transteleop::run_dataset_command},
     {"evaluate", "score trained runs on a dataset split and write the comparison report",
@@ -26,16 +27,19 @@ const Subcommand kSubcommands[] = {
      transteleop::run_ablate_command},
     {"export", "export a trained generator as a frozen model file for the runtime (and as ONNX)",
      transteleop::run_export_command},
+#endif
     {"hand", "run the hand teleop pipeline (depth frames -> network -> hand commands at 10 Hz)",
      transteleop::run_hand_command},
     {"infer", "joint angles for depth PNG frames on an exported model, with the latency",
      transteleop::run_infer_command},
+#ifndef TT_RUNTIME_ONLY
     {"model", "inspect a robot model: 'model info MODEL' prints joints, limits and link poses",
      transteleop::run_model_command},
     {"render", "render a robot or human hand at given joints to depth PNGs (full frame and crop)",
      transteleop::run_render_command},
     {"train", "train Transteleop or a baseline on dataset shards (checkpoints, exact --resume, MPI)",
      transteleop::run_train_command},
+#endif
 };
 
 void print_usage(FILE* out) {

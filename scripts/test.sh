@@ -15,5 +15,6 @@ if ((asan)); then
   # once, in the Release build above: they are slow, exercise no code the other tests under ASan
   # do not, and their bounds are set on the Release build's rounding (the sanitizer build's -O1
   # rounds differently, which the near-zero gradients of the GANteleop check measure).
-  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" ctest --output-on-failure -j2 -E TorchTest)
+  # The runtime-only install check (RuntimeOnlyInstall) builds a Release tree of its own: once.
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" ctest --output-on-failure -j2 -E 'TorchTest|RuntimeOnlyInstall')
 fi

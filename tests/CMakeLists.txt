@@ -38,7 +38,7 @@ add_dependencies(train_tests transteleop)
 tt_test_binary(eval_tests eval tt_eval)
 tt_test_binary(cli_tests cli tt_cli)
 add_dependencies(cli_tests transteleop)
-tt_test_binary(runtime_tests runtime tt_runtime)
+tt_test_binary(runtime_tests runtime tt_runtime_onnx tt_runtime)
 add_dependencies(runtime_tests transteleop)
 
 
@@ -72,3 +72,11 @@ add_test(NAME BrowserEvaluateReport
                  ${CMAKE_BINARY_DIR}/bin/transteleop ${CMAKE_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/browser_evaluate)
 set_tests_properties(BrowserEvaluateReport PROPERTIES LABELS browser TIMEOUT 600)
+
+# The robot's runtime-only build (docs/runtime.md): configured, built and installed from this
+# source tree, it must run a model the full build exported (label "install"; a Release-only check).
+add_test(NAME RuntimeOnlyInstall
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/runtime_only_e2e.sh
+                 ${CMAKE_BINARY_DIR}/bin/transteleop ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/runtime_only)
+set_tests_properties(RuntimeOnlyInstall PROPERTIES LABELS install TIMEOUT 1500)
