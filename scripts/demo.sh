@@ -7,7 +7,10 @@
 #   3. trains the compact Transteleop on it for 5 minutes (configs/train/demo.yaml) into
 #      out/demo/run (curves, logs, checkpoints); a rerun continues that run (--resume),
 #   4. scores the run on the test shards with the paper's metrics and writes the report to
-#      out/demo/report (report.html, report.md, metrics.csv; docs/evaluation.md).
+#      out/demo/report (report.html, report.md, metrics.csv; docs/evaluation.md),
+#   5. exports the run as a frozen model, out/demo/model.ttm (docs/model_format.md), runs `infer`
+#      on three rendered depth frames (out/demo/frames), and runs the hand pipeline on the
+#      synthetic source for 10 seconds, printing joints and the latency table (docs/runtime.md).
 # Extra arguments go to `dataset generate` (e.g. --shards 0:2 for a quicker run; training then
 # waits for a later run: it needs the validation shard, shard 6 of the demo config).
 set -euo pipefail
@@ -42,3 +45,15 @@ ckpt=best.ckpt
 build/bin/transteleop evaluate --runs "$out/run" --names demo --checkpoint "$ckpt" \
   --data "$out/dataset" --split test --out "$out/report" --title "Demo: compact Transteleop"
 echo "demo: evaluation report in $out/report/report.html (also report.md, metrics.csv)"
+
+build/bin/transteleop export "$out/run" --checkpoint "$ckpt" --data "$out/dataset" --out "$out/model.ttm"
+mkdir -p "$out/frames"
+k=0
+for pose in index_pip_flexion=0.2 index_pip_flexion=1.2 thumb_mcp_flexion=0.6; do
+  build/bin/transteleop render --hand human --pose "$pose" --out "$out/frames/render$k" > /dev/null
+  cp "$out/frames/render$k/human_depth.png" "$out/frames/frame$k.png"
+  k=$((k + 1))
+done
+build/bin/transteleop infer --model "$out/model.ttm" --input "$out/frames"
+build/bin/transteleop hand --model "$out/model.ttm" --source synthetic --seconds 10
+echo "demo: model $out/model.ttm; infer ran on $out/frames/*.png; hand pipeline ran 10 s (docs/runtime.md)"
