@@ -100,7 +100,7 @@ if ((build)); then
   say "building in $dir/"
   cmake -S . -B "$dir" -G Ninja "${flags[@]}" >/dev/null || fail "cmake configure ($dir)"
   # The sanitizer build is for the tests: its benchmarks would measure the instrumentation.
-  targets=(); ((asan)) && targets=(core_tests plot_tests nn_tests render_tests dataset_tests train_tests eval_tests cli_tests
+  targets=(); ((asan)) && targets=(core_tests plot_tests nn_tests render_tests dataset_tests train_tests eval_tests cli_tests runtime_tests
                          browser_report_page transteleop)
   ((cli_only)) && targets=(transteleop)
   ninja -C "$dir" "${targets[@]}" || fail "build ($dir)"
