@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/thread_pool.h"
 #include "nn/exec_context.h"
+#include "nn/kernels/conv2d_direct.h"
 #include "nn/kernels/gemm.h"
 #include "nn/layers/affine_grid.h"
 #include "nn/layers/conv2d.h"
@@ -13,8 +14,8 @@
 #include "nn/layers/max_pool2d.h"
 #include "nn/layers/reflection_pad2d.h"
 #include "nn/layers/tensor_ops.h"
+#include "runtime/bf16.h"
 #include "runtime/gemv.h"
-#include "runtime/thin_conv.h"
 
 namespace transteleop {
 
@@ -25,15 +26,11 @@ bool cpu_has_native_bf16() {
 
 namespace {
 
-// Rounds x to bf16 in place (round to nearest even), leaving fp32 values that are bf16-exact.
+// Rounds x to bf16 in place, split over the pool.
 void round_to_bf16(ExecContext& ctx, Tensor* x, std::vector<uint16_t>* bits) {
   if (bits->size() < size_t(x->size())) bits->resize(size_t(x->size()));
   ctx.pool->parallel_for(x->size(), [&](int64_t b, int64_t e, int) {
-    convert_to_bf16(x->data() + b, e - b, bits->data() + b);
-    for (int64_t i = b; i < e; ++i) {
-      const uint32_t u = uint32_t((*bits)[size_t(i)]) << 16;
-      std::memcpy(x->data() + i, &u, 4);
-    }
+    round_to_bf16_in_place(x->data() + b, e - b, bits->data() + b);
   }, 1 << 14);
 }
 
@@ -50,7 +47,8 @@ struct InferenceEngine::Impl {
     ReflectionPad2d::Cache pad_cache;
     Tensor padded, out;
     std::vector<uint16_t> weight_bf16;  // linear layers of a bf16 model
-    bool thin = false;  // runtime/thin_conv.h instead of nn's Conv2d
+    // On nn's direct loops instead of Conv2d's choice (im2col + sgemm, which allocates per call).
+    bool thin = false;
   };
 
   Impl(InferenceModel m, const EngineOptions& o)
@@ -86,7 +84,7 @@ struct InferenceEngine::Impl {
         L.conv->W.copy_from(spec.weight);
         L.conv->b.copy_from(spec.bias);
         L.pad = ReflectionPad2d(spec.reflect_pad);
-        L.thin = (spec.in < 16 || spec.out < 16) && spec.stride == 1 && spec.pad == 0;
+        L.thin = (spec.in < 16 || spec.out < 16) && conv2d_direct_supports(L.conv->args());
       } else if (bf16) {
         L.weight_bf16.resize(size_t(spec.weight.size()));
         convert_to_bf16(spec.weight.data(), spec.weight.size(), L.weight_bf16.data());
@@ -118,12 +116,8 @@ struct InferenceEngine::Impl {
       round_to_bf16(ctx, &L.padded, &bits);
     }
     if (L.thin) {
-      const FoldedLayer& s = *L.spec;
-      const int H = in->dim(2), W = in->dim(3), k = s.kernel;
-      L.out.resize({1, s.out, H - k + 1, W - k + 1});
-      ctx.pool->parallel_for(s.out, [&](int64_t o0, int64_t o1, int) {
-        thin_conv_forward(in->data(), s.in, H, W, s.weight.data(), s.bias.data(), k, o0, o1, L.out.data());
-      });
+      L.out.resize(L.conv->output_shape(in->shape()));
+      conv2d_direct_forward(ctx, L.conv->args(), *in, &L.out);
     } else {
       L.conv->forward(ctx, *in, &L.out, &L.conv_cache);
     }

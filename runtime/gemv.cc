@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "core/error.h"
+#include "runtime/bf16.h"
 
 namespace transteleop {
 
@@ -33,13 +33,6 @@ inline float hsum(v16f v) {
   for (int k = 0; k < 16; ++k) s += v[k];
   return s;
 }
-inline float widen1(uint16_t h) {
-  const uint32_t u = uint32_t(h) << 16;
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-
 // One row's dot product with 4 independent accumulators (the FMA latency), 64 columns a step.
 template <typename LoadW, typename W1>
 inline float dot_row(LoadW load_w, W1 w1, const float* x, int64_t cols) {
@@ -71,7 +64,7 @@ void gemv_bf16_emulated(const uint16_t* W, const float* x, const float* bias, in
                         int64_t row0, int64_t row1, float* y) {
   for (int64_t o = row0; o < row1; ++o) {
     const uint16_t* w = W + o * cols;
-    y[o] = bias[o] + dot_row([&](int64_t i) { return widen16(w + i); }, [&](int64_t i) { return widen1(w[i]); },
+    y[o] = bias[o] + dot_row([&](int64_t i) { return widen16(w + i); }, [&](int64_t i) { return bf16_to_float(w[i]); },
                              x, cols);
   }
 }
@@ -95,7 +88,7 @@ __attribute__((target("avx512f,avx512bf16"))) void gemv_bf16_native(
     _mm512_store_ps(lanes, _mm512_add_ps(a0, a1));
     float s = 0;
     for (float v : lanes) s += v;
-    for (; i < cols; ++i) s += widen1(w[i]) * widen1(xb[i]);
+    for (; i < cols; ++i) s += bf16_to_float(w[i]) * bf16_to_float(xb[i]);
     y[o] = bias[o] + s;
   }
 }

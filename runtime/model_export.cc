@@ -1,11 +1,10 @@
 #include "runtime/model_export.h"
 
 #include <cmath>
-#include <cstring>
 #include <vector>
 
 #include "core/error.h"
-#include "nn/kernels/gemm.h"
+#include "runtime/bf16.h"
 
 namespace transteleop {
 
@@ -111,12 +110,8 @@ InferenceModel fold_transteleop(const TransteleopConfig& net_in, const NamedTens
 void round_weights_to_bf16(InferenceModel* model) {
   std::vector<uint16_t> bits;
   for (FoldedLayer& l : model->layers) {
-    bits.resize(l.weight.size());
-    convert_to_bf16(l.weight.data(), l.weight.size(), bits.data());
-    for (int64_t i = 0; i < l.weight.size(); ++i) {
-      const uint32_t u = uint32_t(bits[i]) << 16;
-      std::memcpy(&l.weight[i], &u, sizeof u);
-    }
+    bits.resize(size_t(l.weight.size()));
+    round_to_bf16_in_place(l.weight.data(), l.weight.size(), bits.data());
   }
   model->precision = ModelPrecision::kBf16;
 }
