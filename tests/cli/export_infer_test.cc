@@ -20,6 +20,7 @@
 #include "train/loop/checkpoint.h"
 #include "train/loop/train_config.h"
 #include "train/model/model.h"
+#include "tests/core/temp_dir.h"
 
 namespace transteleop {
 namespace {
@@ -96,8 +97,8 @@ class ExportTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ExportTest, EngineGivesTheTrainersEvalJointsOfTheCheckpoint) {
   const std::string kind = GetParam();
-  const fs::path dir = fs::path(::testing::TempDir()) / ("export_" + kind);
-  fs::create_directories(dir);
+  const TempDir tmp(kind);
+  const fs::path dir = tmp.path();
   const std::string ckpt = (dir / "last.ckpt").string(), ttm = (dir / "model.ttm").string();
   std::unique_ptr<Model> model = write_random_checkpoint(kind, ckpt);
   ASSERT_EQ(run(run_export_command, {ckpt, "--out", ttm}), 0);
@@ -129,8 +130,8 @@ TEST_P(ExportTest, EngineGivesTheTrainersEvalJointsOfTheCheckpoint) {
 INSTANTIATE_TEST_SUITE_P(Kinds, ExportTest, ::testing::Values("transteleop", "ganteleop"));
 
 TEST(ExportCommandTest, RefusesModelsWithoutTheGeneratorsPath) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "export_refuse";
-  fs::create_directories(dir);
+  const TempDir tmp;
+  const fs::path dir = tmp.path();
   for (const char* kind : {"robotonly", "teachnet"}) {
     const std::string ckpt = (dir / (std::string(kind) + ".ckpt")).string();
     write_random_checkpoint(kind, ckpt);
@@ -148,8 +149,8 @@ TEST(ExportCommandTest, RefusesModelsWithoutTheGeneratorsPath) {
 // a latency; --save-input writes the exact network input, which run on the engine gives the same
 // joints; a frame without a hand is reported, not fatal.
 TEST(InferCommandTest, JsonLinesAndSavedInputs) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "infer_cli";
-  fs::remove_all(dir);
+  const TempDir tmp;
+  const fs::path dir = tmp.path();
   fs::create_directories(dir / "frames");
   const std::string ckpt = (dir / "last.ckpt").string(), ttm = (dir / "model.ttm").string();
   write_random_checkpoint("transteleop", ckpt);

@@ -8,6 +8,7 @@
 #include "core/thread_pool.h"
 #include "nn/exec_context.h"
 #include "runtime/model_file.h"
+#include "tests/core/temp_dir.h"
 #include "tests/runtime/test_models.h"
 
 namespace transteleop {
@@ -90,7 +91,8 @@ TEST(EngineTest, DifferentInputsGiveDifferentJoints) {
 TEST(EngineTest, FileRoundTripRunsBitIdentically) {
   auto g = random_generator(small_net(true), 13);
   const InferenceModel m = fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info);
-  const std::string path = ::testing::TempDir() + "/engine_roundtrip.ttm";
+  const TempDir dir;
+  const std::string path = (dir.path() / "model.ttm").string();
   write_model_file(path, m);
   InferenceEngine from_memory(m), from_file(read_model_file(path));
   const std::vector<float> x = random_input(96, 5);
@@ -98,7 +100,6 @@ TEST(EngineTest, FileRoundTripRunsBitIdentically) {
   from_memory.run(x.data(), a.data());
   from_file.run(x.data(), b.data());
   EXPECT_EQ(a, b);
-  std::filesystem::remove(path);
 }
 
 // bf16 against fp32 on random generators, whose unnormalised activations amplify rounding far more

@@ -11,6 +11,7 @@
 
 #include "core/crc32.h"
 #include "core/error.h"
+#include "tests/core/temp_dir.h"
 #include "tests/runtime/test_models.h"
 
 namespace transteleop {
@@ -37,11 +38,10 @@ class ModelFileTest : public ::testing::Test {
   void SetUp() override {
     auto g = testing_models::random_generator(testing_models::small_net(true), 31);
     model_ = fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info);
-    path_ = ::testing::TempDir() + "/model_file_test.ttm";
+    path_ = (dir_.path() / "model.ttm").string();
     write_model_file(path_, model_);
     bytes_ = read_bytes(path_);
   }
-  void TearDown() override { std::remove(path_.c_str()); }
   // The error message of reading `b` as a model file.
   std::string error_of(const Bytes& b) {
     write_bytes(path_, b);
@@ -57,6 +57,7 @@ class ModelFileTest : public ::testing::Test {
     std::memcpy(&len, bytes_.data() + 12, 4);
     return std::string(reinterpret_cast<const char*>(bytes_.data() + 16), len);
   }
+  TempDir dir_;  // one per test: ctest runs this fixture's tests as parallel processes
   InferenceModel model_;
   std::string path_;
   Bytes bytes_;
@@ -92,7 +93,6 @@ TEST_F(ModelFileTest, Bf16StoresHalfTheWeightBytesAndRoundTrips) {
     EXPECT_EQ(std::memcmp(r.layers[i].weight.data(), m16.layers[i].weight.data(),
                           size_t(r.layers[i].weight.size()) * 4), 0);
   EXPECT_LT(read_bytes(p16).size(), bytes_.size());
-  std::remove(p16.c_str());
   // A weight that is not bf16-exact cannot be written as bf16.
   InferenceModel bad = model_;
   bad.precision = ModelPrecision::kBf16;

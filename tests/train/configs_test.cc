@@ -98,6 +98,7 @@ TEST(ShippedConfigs, EveryFolderIsReadByATest) {
       "dataset", "robots",  // tests/dataset/configs_test.cc
       "train",              // this file
       "ablation",           // tests/eval/ablation_test.cc
+      "runtime",            // tests/runtime/hand_pipeline_test.cc
   };
   int folders = 0;
   for (const auto& entry : std::filesystem::directory_iterator(testing::shipped_configs_dir())) {
