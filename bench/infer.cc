@@ -3,9 +3,10 @@
 // fp32 and bf16, and in the same run the same path in PyTorch (bench/torch_infer_peer.py, Debian's
 // python3-torch, eval mode, tuned as bench/train tunes its peer) and our exported ONNX model in
 // ONNX Runtime (bench/ort_peer.mjs, npm onnxruntime-node, every graph optimization). Also the
-// machine's weight-streaming bandwidth (an fp32 matrix-vector product over a 1 GB matrix) and the
-// paper variant's latency limit from it (its weight bytes / bandwidth: at batch 1 every weight is
-// read once per frame).
+// machine's weight-streaming bandwidth (gemv_f32, the engine's fp32 matrix-vector product, over a
+// 1 GB matrix, and a plain read of the same matrix four rows at a time) and the paper variant's
+// latency limit from each (its weight bytes / bandwidth: at batch 1 every weight is read once per
+// frame).
 //
 //   bench_infer [--variants compact,paper] [--threads 1,2] [--precisions fp32,bf16]
 //               [--frames N] [--no-peers]
@@ -279,9 +280,41 @@ double weight_bytes(const InferenceModel& m, ModelPrecision p) {
   return n * (p == ModelPrecision::kBf16 ? 2 : 4);
 }
 
-// GB/s of gemv_f32 over a (rows, cols) fp32 matrix (about 1 GB), its rows split over `threads`:
-// the median of 7 products after one that pages the matrix in.
-double streaming_gb_per_s(int threads) {
+// The sum of rows [r0, r1) of W, four rows at a time (a remainder of rows is left out): a plain
+// read of four streams, for which one core keeps more memory requests in flight than for
+// gemv_f32's one row at a time. 16 floats a step per row (one AVX-512 register, two AVX2 ones).
+float sum_rows4(const float* W, int64_t cols, int64_t r0, int64_t r1) {
+  typedef float v16f __attribute__((vector_size(64), aligned(4)));
+  const auto load = [](const float* p) {
+    v16f v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  v16f a0 = {}, a1 = {}, a2 = {}, a3 = {};
+  for (int64_t r = r0; r + 4 <= r1; r += 4) {
+    const float* w = W + r * cols;
+    for (int64_t i = 0; i + 16 <= cols; i += 16) {
+      a0 += load(w + i);
+      a1 += load(w + cols + i);
+      a2 += load(w + 2 * cols + i);
+      a3 += load(w + 3 * cols + i);
+    }
+  }
+  const v16f a = (a0 + a1) + (a2 + a3);
+  float total = 0;
+  for (int k = 0; k < 16; ++k) total += a[k];
+  return total;
+}
+
+struct Bandwidth {
+  int threads = 1;
+  double gemv_gb_per_s = 0;   // gemv_f32, the engine's fp32 linear-layer kernel
+  double read4_gb_per_s = 0;  // sum_rows4: what the memory gives one core's loads
+};
+
+// GB/s of gemv_f32 and of sum_rows4 over a (rows, cols) fp32 matrix (about 1 GB), its rows split
+// over `threads`: the median of 7 passes after one that pages the matrix in.
+Bandwidth streaming_bandwidth(int threads) {
   const int64_t rows = 16384, cols = 16384;
   std::vector<float> W(size_t(rows * cols)), x(static_cast<size_t>(cols)),
       y(static_cast<size_t>(rows));
@@ -289,20 +322,27 @@ double streaming_gb_per_s(int threads) {
   for (size_t i = 0; i < W.size(); ++i) W[i] = float(i % 7) * 0.125f;
   for (size_t i = 0; i < x.size(); ++i) x[i] = float(i % 5) * 0.25f;
   ThreadPool pool(threads);
-  std::vector<double> s;
-  for (int rep = 0; rep < 8; ++rep) {
-    const auto t0 = Clock::now();
-    pool.parallel_for(
-        rows,
-        [&](int64_t r0, int64_t r1, int) {
-          gemv_f32(W.data(), x.data(), bias.data(), cols, r0, r1, y.data());
-        },
-        8);
-    if (rep > 0) s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-  }
-  if (!std::isfinite(y[rows - 1])) throw Error("bench_infer: the streaming product is not finite");
-  std::sort(s.begin(), s.end());
-  return double(W.size()) * 4 / s[s.size() / 2] / 1e9;
+  std::vector<float> sums(size_t(threads), 0.f);
+  const auto gb_per_s = [&](auto&& pass) {
+    std::vector<double> s;
+    for (int rep = 0; rep < 8; ++rep) {
+      const auto t0 = Clock::now();
+      pool.parallel_for(rows, pass, 8);
+      if (rep > 0) s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    }
+    std::sort(s.begin(), s.end());
+    return double(W.size()) * 4 / s[s.size() / 2] / 1e9;
+  };
+  Bandwidth b;
+  b.threads = threads;
+  b.gemv_gb_per_s = gb_per_s([&](int64_t r0, int64_t r1, int) {
+    gemv_f32(W.data(), x.data(), bias.data(), cols, r0, r1, y.data());
+  });
+  b.read4_gb_per_s = gb_per_s(
+      [&](int64_t r0, int64_t r1, int t) { sums[size_t(t)] += sum_rows4(W.data(), cols, r0, r1); });
+  if (!std::isfinite(y[rows - 1]) || !std::isfinite(sums[0]))
+    throw Error("bench_infer: the streaming passes are not finite");
+  return b;
 }
 
 // Our engine on `model` at `threads`: warm-up frames (beyond the one construction runs), then
@@ -407,11 +447,13 @@ int run(const Options& o) {
   if (o.peers) check_peers();
 
   // The streaming limit first, before the models take memory.
-  std::vector<std::pair<int, double>> bandwidth;
-  for (int t : o.threads) bandwidth.push_back({t, streaming_gb_per_s(t)});
-  for (const auto& [t, gbs] : bandwidth)
-    std::printf("Weight streaming (gemv_f32 over a 1.07 GB fp32 matrix, %d thread%s): %.1f GB/s\n",
-                t, t == 1 ? "" : "s", gbs);
+  std::vector<Bandwidth> bandwidth;
+  for (int t : o.threads) bandwidth.push_back(streaming_bandwidth(t));
+  for (const Bandwidth& b : bandwidth)
+    std::printf(
+        "Weight streaming over a 1.07 GB fp32 matrix, %d thread%s: gemv_f32 %.1f GB/s; a plain "
+        "read of 4 rows at a time %.1f GB/s\n",
+        b.threads, b.threads == 1 ? "" : "s", b.gemv_gb_per_s, b.read4_gb_per_s);
 
   const TempDir temp;
   const std::filesystem::path& dir = temp.path;
@@ -494,17 +536,20 @@ int run(const Options& o) {
     }
   if (paper_bytes_fp32 > 0) {
     std::printf(
-        "Paper variant's weights: %.3f GB fp32, %.3f GB bf16; streaming limit (weight bytes / "
-        "bandwidth):\n",
+        "Paper variant's weights: %.3f GB fp32, %.3f GB bf16. Streaming limit = weight bytes / "
+        "bandwidth, at gemv_f32's rate and at the plain read's:\n",
         paper_bytes_fp32 / 1e9, paper_bytes_bf16 / 1e9);
     for (const PaperRow& r : paper_rows)
-      for (const auto& [t, gbs] : bandwidth)
-        if (t == r.threads) {
-          const double limit_ms =
-              (r.prec == "bf16" ? paper_bytes_bf16 : paper_bytes_fp32) / (gbs * 1e9) * 1e3;
+      for (const Bandwidth& b : bandwidth)
+        if (b.threads == r.threads) {
+          const double bytes = r.prec == "bf16" ? paper_bytes_bf16 : paper_bytes_fp32;
+          const double gemv_ms = bytes / (b.gemv_gb_per_s * 1e9) * 1e3;
+          const double read_ms = bytes / (b.read4_gb_per_s * 1e9) * 1e3;
           std::printf(
-              "  %d thread(s) %s: limit %.1f ms at %.1f GB/s; ours %.1f ms = %.2fx the limit\n", t,
-              r.prec.c_str(), limit_ms, gbs, r.median_ms, r.median_ms / limit_ms);
+              "  %d thread(s) %s: limit %.1f ms (gemv_f32), %.1f ms (read); ours %.1f ms = "
+              "%.2fx, %.2fx\n",
+              r.threads, r.prec.c_str(), gemv_ms, read_ms, r.median_ms, r.median_ms / gemv_ms,
+              r.median_ms / read_ms);
         }
   }
   return 0;
