@@ -4,8 +4,8 @@ foreach(src ${TT_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(bench_${name} ${src})
   if(name STREQUAL "infer")
-    # The inference bench stands on runtime/ alone, as the robot's build does.
-    target_link_libraries(bench_${name} PRIVATE tt_runtime tt_nn tt_render tt_core tt_warnings)
+    # The inference bench stands on runtime/ (and its ONNX export, for the ONNX Runtime peer).
+    target_link_libraries(bench_${name} PRIVATE tt_runtime_onnx tt_runtime tt_nn tt_render tt_core tt_warnings)
   else()
     target_link_libraries(bench_${name} PRIVATE tt_train tt_dataset tt_nn tt_render tt_core tt_warnings)
   endif()
