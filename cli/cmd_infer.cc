@@ -13,7 +13,9 @@
 #include "render/depth_png.h"
 #include "render/hand_crop.h"
 #include "runtime/engine.h"
+#include "runtime/hand_command.h"
 #include "runtime/model_file.h"
+#include "runtime/stage_stats.h"
 
 namespace transteleop {
 
@@ -30,29 +32,6 @@ std::vector<std::string> input_frames(const std::string& input) {
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error(str("--input '", input, "' holds no .png frame"));
   return files;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      out += b;
-      continue;
-    }
-    out += c;
-  }
-  out += '"';
-  return out;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
-  return v[i];
 }
 
 }  // namespace
@@ -93,9 +72,13 @@ int run_infer_command(int argc, char** argv) {
     crop_hand(depth, {0, 0}, m.info.crop, &crop, &scratch);
     if (!crop.found) {
       ++failed;
-      if (json)
-        std::printf("{\"input\": %s, \"error\": %s}\n", json_string(path).c_str(),
-                    json_string("no hand: " + crop.failure).c_str());
+      if (json) {
+        std::printf("{\"input\": ");
+        put_json_string(stdout, path);
+        std::printf(", \"error\": ");
+        put_json_string(stdout, "no hand: " + crop.failure);
+        std::printf("}\n");
+      }
       else
         std::printf("%s: no hand: %s\n", path.c_str(), crop.failure.c_str());
       continue;
@@ -112,17 +95,15 @@ int run_infer_command(int argc, char** argv) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     latencies.push_back(ms);
     if (json) {
-      std::string line = "{\"input\": " + json_string(path) + ", \"joints_rad\": {";
+      std::printf("{\"input\": ");
+      put_json_string(stdout, path);
+      std::printf(", \"joints_rad\": {");
       for (int j = 0; j < m.joints(); ++j) {
-        char v[48];
-        std::snprintf(v, sizeof v, "%s: %.6f", json_string(m.info.joint_names[size_t(j)]).c_str(), joints[size_t(j)]);
-        if (j) line += ", ";
-        line += v;
+        if (j) std::printf(", ");
+        put_json_string(stdout, m.info.joint_names[size_t(j)]);
+        std::printf(": %.6f", joints[size_t(j)]);
       }
-      char tail[64];
-      std::snprintf(tail, sizeof tail, "}, \"latency_ms\": %.3f}", ms);
-      line += tail;
-      std::printf("%s\n", line.c_str());
+      std::printf("}, \"latency_ms\": %.3f}\n", ms);
     } else {
       std::printf("%s  (%.2f ms)\n ", path.c_str(), ms);
       for (int j = 0; j < m.joints(); ++j)
@@ -132,7 +113,7 @@ int run_infer_command(int argc, char** argv) {
     std::fflush(stdout);
   }
   std::fprintf(info, "%zu frame(s), %d without a hand; network latency median %.2f ms, p99 %.2f ms\n",
-               frames.size(), failed, percentile(latencies, 0.5), percentile(latencies, 0.99));
+               frames.size(), failed, percentile(latencies, 50), percentile(latencies, 99));
   return failed == int(frames.size()) ? 1 : 0;
 }
 

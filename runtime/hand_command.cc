@@ -1,9 +1,7 @@
 #include "runtime/hand_command.h"
 
 namespace transteleop {
-namespace {
 
-// A JSON string: quotes, backslashes and control characters escaped.
 void put_json_string(std::FILE* out, const std::string& s) {
   std::fputc('"', out);
   for (const char ch : s) {
@@ -19,8 +17,6 @@ void put_json_string(std::FILE* out, const std::string& s) {
   }
   std::fputc('"', out);
 }
-
-}  // namespace
 
 void JsonLinesSink::send(const HandCommand& c) {
   std::fprintf(out_,

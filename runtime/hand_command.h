@@ -23,6 +23,9 @@ struct HandCommand {
   std::span<const double> joints_rad{};        // (J)
 };
 
+// Writes s as a JSON string: quoted, with quotes, backslashes and control characters escaped.
+void put_json_string(std::FILE* out, const std::string& s);
+
 class CommandSink {
  public:
   virtual ~CommandSink() = default;
