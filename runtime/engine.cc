@@ -8,6 +8,7 @@
 #include "nn/exec_context.h"
 #include "nn/kernels/conv2d_direct.h"
 #include "nn/kernels/gemm.h"
+#include "nn/kernels/winograd_frozen.h"
 #include "nn/layers/affine_grid.h"
 #include "nn/layers/conv2d.h"
 #include "nn/layers/grid_sample.h"
@@ -16,6 +17,7 @@
 #include "nn/layers/tensor_ops.h"
 #include "runtime/bf16.h"
 #include "runtime/gemv.h"
+#include "core/large_page_buffer.h"
 
 namespace transteleop {
 
@@ -46,9 +48,16 @@ struct InferenceEngine::Impl {
     ReflectionPad2d pad{0};
     ReflectionPad2d::Cache pad_cache;
     Tensor padded, out;
-    std::vector<uint16_t> weight_bf16;  // linear layers of a bf16 model
+    // A linear layer's weights, moved out of the model onto large pages: fp32, or bf16 for a
+    // bf16 model.
+    LargePageBuffer<float> weight_f32;
+    LargePageBuffer<uint16_t> weight_bf16;
     // On nn's direct loops instead of Conv2d's choice (im2col + sgemm, which allocates per call).
     bool thin = false;
+    // A 3x3 stride-1 conv (the residual blocks') may run on FrozenWinograd3x3, made in the
+    // warm-up frame when the input's size is known.
+    bool winograd_candidate = false;
+    std::unique_ptr<FrozenWinograd3x3> winograd;
   };
 
   Impl(InferenceModel m, const EngineOptions& o)
@@ -83,11 +92,21 @@ struct InferenceEngine::Impl {
         L.conv = std::make_unique<Conv2d>(spec.in, spec.out, spec.kernel, spec.stride, spec.pad, true);
         L.conv->W.copy_from(spec.weight);
         L.conv->b.copy_from(spec.bias);
+        model.layers[i].weight = Tensor();  // the conv holds its own copy
         L.pad = ReflectionPad2d(spec.reflect_pad);
         L.thin = (spec.in < 16 || spec.out < 16) && conv2d_direct_supports(L.conv->args());
-      } else if (bf16) {
-        L.weight_bf16.resize(size_t(spec.weight.size()));
-        convert_to_bf16(spec.weight.data(), spec.weight.size(), L.weight_bf16.data());
+        L.winograd_candidate = o.winograd && spec.kernel == 3 && spec.stride == 1 && spec.pad == 0;
+      } else {
+        FoldedLayer& owned = model.layers[i];
+        const size_t n = size_t(owned.weight.size());
+        if (bf16) {
+          L.weight_bf16 = LargePageBuffer<uint16_t>(n);
+          convert_to_bf16(owned.weight.data(), int64_t(n), L.weight_bf16.data());
+        } else {
+          L.weight_f32 = LargePageBuffer<float>(n);
+          std::memcpy(L.weight_f32.data(), owned.weight.data(), n * sizeof(float));
+        }
+        owned.weight = Tensor();  // the engine's copy is the only one kept
       }
       layers.push_back(std::move(L));
     }
@@ -103,6 +122,22 @@ struct InferenceEngine::Impl {
   // y = act(conv(reflect_pad(x)))
   const Tensor& conv(const Tensor& x) {
     Layer& L = next();
+    if (L.winograd_candidate && !L.winograd) {
+      const int H = x.dim(2), W = x.dim(3);
+      if (FrozenWinograd3x3::supports(L.spec->in, L.spec->out, H, W, L.spec->reflect_pad))
+        L.winograd = std::make_unique<FrozenWinograd3x3>(
+            L.conv->W, L.conv->b, H, W, L.spec->reflect_pad,
+            !bf16 ? FrozenWinograd3x3::Precision::kF32
+            : emulate ? FrozenWinograd3x3::Precision::kBf16Emulated
+                      : FrozenWinograd3x3::Precision::kBf16Native);
+      L.winograd_candidate = false;
+    }
+    if (L.winograd) {
+      L.out.resize({1, L.spec->out, L.winograd->out_h(), L.winograd->out_w()});
+      L.winograd->forward(ctx.pool, x.data(), L.out.data());
+      activation_forward(ctx, L.spec->act, &L.out);
+      return L.out;
+    }
     const Tensor* in = &x;
     if (L.spec->reflect_pad > 0) {
       L.pad.forward(ctx, x, &L.padded, &L.pad_cache);
@@ -141,10 +176,11 @@ struct InferenceEngine::Impl {
       convert_to_bf16(x.data(), s.in, x_bf16.data());
     }
     float* y = L.out.data();
+    const float* w32 = L.weight_f32.data();
     const uint16_t* w16 = L.weight_bf16.data();
     ctx.pool->parallel_for(s.out, [&](int64_t o0, int64_t o1, int) {
       if (!bf16)
-        gemv_f32(s.weight.data(), xd, s.bias.data(), s.in, o0, o1, y);
+        gemv_f32(w32, xd, s.bias.data(), s.in, o0, o1, y);
       else if (emulate)
         gemv_bf16_emulated(w16, xd, s.bias.data(), s.in, o0, o1, y);
       else
@@ -215,6 +251,11 @@ void InferenceEngine::run(const float* input, float* joints_rad) { impl_->run(in
 const InferenceModel& InferenceEngine::model() const { return impl_->model; }
 bool InferenceEngine::bf16_emulated() const { return impl_->emulate; }
 int InferenceEngine::threads() const { return impl_->pool.num_threads(); }
+int InferenceEngine::winograd_layers() const {
+  int n = 0;
+  for (const Impl::Layer& L : impl_->layers) n += L.winograd != nullptr;
+  return n;
+}
 const Tensor* InferenceEngine::warped_input() const {
   return impl_->model.net.use_stn ? &impl_->warped : nullptr;
 }

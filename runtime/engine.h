@@ -19,6 +19,10 @@ namespace transteleop {
 struct EngineOptions {
   int threads = 1;
   bool force_bf16_emulation = false;  // a bf16 model runs the emulated path on any CPU (tests)
+  // The 3x3 stride-1 convs (the residual blocks'; input channels a multiple of 16, output of 32)
+  // on Winograd F(2x2, 3x3) with weights transformed once (nn/kernels/winograd_frozen.h); false:
+  // on oneDNN's direct kernels like the other convs.
+  bool winograd = true;
 };
 
 // Whether this CPU has native bf16 dot products (AVX512-BF16 or AMX-BF16).
@@ -35,11 +39,15 @@ class InferenceEngine {
   // model().info.joint_names order.
   void run(const float* input, float* joints_rad);
 
+  // The model's info and structure. Its layers' weights have moved into the engine's kernels (the
+  // linear layers' onto large pages), so their `weight` tensors here are empty.
   const InferenceModel& model() const;
   // "fp32", "bf16 (native AVX512-BF16)" or "bf16 (emulated: ...)".
   std::string precision_description() const;
   bool bf16_emulated() const;
   int threads() const;
+  // How many convs run on Winograd (EngineOptions::winograd).
+  int winograd_layers() const;
   // The STN-warped input of the last run (1, 1, S, S), or null without the STN.
   const Tensor* warped_input() const;
 

@@ -45,6 +45,7 @@ struct Case {
   bool stn;
   JointOutput mode;
   int threads;
+  bool winograd = true;  // the residual convs on FrozenWinograd3x3, else on oneDNN's direct kernels
 };
 
 class EngineMatchesTrainer : public ::testing::TestWithParam<Case> {};
@@ -53,8 +54,9 @@ TEST_P(EngineMatchesTrainer, Fp32To1e4) {
   const Case c = GetParam();
   auto g = random_generator(small_net(c.stn), 11, c.mode);
   InferenceEngine engine(fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info),
-                         {.threads = c.threads});
+                         {.threads = c.threads, .winograd = c.winograd});
   EXPECT_EQ(engine.precision_description(), "fp32");
+  EXPECT_EQ(engine.winograd_layers(), c.winograd ? 2 * small_net(c.stn).residual_blocks : 0);
   double scale = 0;
   for (uint64_t s = 0; s < 4; ++s) {
     const std::vector<float> x = random_input(96, 100 + s);
@@ -72,7 +74,9 @@ INSTANTIATE_TEST_SUITE_P(Variants, EngineMatchesTrainer,
                          ::testing::Values(Case{true, JointOutput::kNormalized, 1},
                                            Case{true, JointOutput::kRadians, 2},
                                            Case{false, JointOutput::kNormalized, 2},
-                                           Case{false, JointOutput::kRadians, 1}));
+                                           Case{false, JointOutput::kRadians, 1},
+                                           Case{true, JointOutput::kNormalized, 1, false},
+                                           Case{false, JointOutput::kRadians, 2, false}));
 
 TEST(EngineTest, DifferentInputsGiveDifferentJoints) {
   auto g = random_generator(small_net(true), 12);
@@ -110,26 +114,30 @@ TEST(EngineTest, Bf16NativeAndEmulatedStayCloseToFp32) {
   InferenceEngine fp32(fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info));
   const InferenceModel m16 = fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info,
                                               {.precision = ModelPrecision::kBf16});
-  InferenceEngine emulated(m16, {.threads = 1, .force_bf16_emulation = true});
-  InferenceEngine native(m16, {.threads = 2});
-  EXPECT_TRUE(emulated.bf16_emulated());
-  EXPECT_EQ(native.bf16_emulated(), !cpu_has_native_bf16());
-  EXPECT_NE(emulated.precision_description().find("emulated"), std::string::npos);
-  double worst = 0, paths = 0, scale = 0;
-  for (uint64_t s = 0; s < 4; ++s) {
-    const std::vector<float> x = random_input(96, 200 + s);
-    std::vector<float> a(22), e(22), n(22);
-    fp32.run(x.data(), a.data());
-    emulated.run(x.data(), e.data());
-    native.run(x.data(), n.data());
-    worst = std::max({worst, max_abs_diff(a, e), max_abs_diff(a, n)});
-    paths = std::max(paths, max_abs_diff(e, n));
-    for (float v : a) scale = std::max(scale, double(std::abs(v)));
+  for (bool winograd : {true, false}) {
+    SCOPED_TRACE(winograd ? "residual convs on Winograd" : "residual convs on oneDNN");
+    InferenceEngine emulated(m16, {.threads = 1, .force_bf16_emulation = true, .winograd = winograd});
+    InferenceEngine native(m16, {.threads = 2, .winograd = winograd});
+    EXPECT_EQ(native.winograd_layers(), winograd ? 4 : 0);
+    EXPECT_TRUE(emulated.bf16_emulated());
+    EXPECT_EQ(native.bf16_emulated(), !cpu_has_native_bf16());
+    EXPECT_NE(emulated.precision_description().find("emulated"), std::string::npos);
+    double worst = 0, paths = 0, scale = 0;
+    for (uint64_t s = 0; s < 4; ++s) {
+      const std::vector<float> x = random_input(96, 200 + s);
+      std::vector<float> a(22), e(22), n(22);
+      fp32.run(x.data(), a.data());
+      emulated.run(x.data(), e.data());
+      native.run(x.data(), n.data());
+      worst = std::max({worst, max_abs_diff(a, e), max_abs_diff(a, n)});
+      paths = std::max(paths, max_abs_diff(e, n));
+      for (float v : a) scale = std::max(scale, double(std::abs(v)));
+    }
+    std::printf("bf16: worst %.4g rad, native vs emulated %.4g rad, output scale %.3g rad\n", worst, paths, scale);
+    EXPECT_LT(worst, 0.15 * scale);
+    EXPECT_GT(worst, 0.0);  // bf16 really rounded something
+    EXPECT_LT(paths, 0.01 * scale);
   }
-  std::printf("bf16: worst %.4g rad, native vs emulated %.4g rad, output scale %.3g rad\n", worst, paths, scale);
-  EXPECT_LT(worst, 0.15 * scale);
-  EXPECT_GT(worst, 0.0);  // bf16 really rounded something
-  EXPECT_LT(paths, 0.01 * scale);
 }
 
 TEST(EngineTest, RejectsBadThreadCounts) {
