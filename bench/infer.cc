@@ -4,9 +4,9 @@
 // python3-torch, eval mode, tuned as bench/train tunes its peer) and our exported ONNX model in
 // ONNX Runtime (bench/ort_peer.mjs, npm onnxruntime-node, every graph optimization). Also the
 // machine's weight-streaming bandwidth (gemv_f32, the engine's fp32 matrix-vector product, over a
-// 1 GB matrix, and a plain read of the same matrix four rows at a time) and the paper variant's
-// latency limit from each (its weight bytes / bandwidth: at batch 1 every weight is read once per
-// frame).
+// 1 GB matrix on 2 MiB pages, and a plain read of the same matrix four rows at a time) and the
+// paper variant's latency limit from each (its weight bytes / bandwidth: at batch 1 every weight
+// is read once per frame), measured again right after each paper row.
 //
 //   bench_infer [--variants compact,paper] [--threads 1,2] [--precisions fp32,bf16]
 //               [--frames N] [--no-peers]
@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/large_page_buffer.h"
 #include "core/rng.h"
 #include "core/thread_pool.h"
 #include "nn/exec_context.h"
@@ -281,8 +282,8 @@ double weight_bytes(const InferenceModel& m, ModelPrecision p) {
 }
 
 // The sum of rows [r0, r1) of W, four rows at a time (a remainder of rows is left out): a plain
-// read of four streams, for which one core keeps more memory requests in flight than for
-// gemv_f32's one row at a time. 16 floats a step per row (one AVX-512 register, two AVX2 ones).
+// read of four streams, the rate the memory gives one core's loads with nothing else to do. 16
+// floats a step per row (one AVX-512 register, two AVX2 ones).
 float sum_rows4(const float* W, int64_t cols, int64_t r0, int64_t r1) {
   typedef float v16f __attribute__((vector_size(64), aligned(4)));
   const auto load = [](const float* p) {
@@ -312,14 +313,15 @@ struct Bandwidth {
   double read4_gb_per_s = 0;  // sum_rows4: what the memory gives one core's loads
 };
 
-// GB/s of gemv_f32 and of sum_rows4 over a (rows, cols) fp32 matrix (about 1 GB), its rows split
-// over `threads`: the median of 7 passes after one that pages the matrix in.
+// GB/s of gemv_f32 and of sum_rows4 over a (rows, cols) fp32 matrix (about 1 GB) on 2 MiB pages
+// as the engine keeps its weights, its rows split over `threads`: the median of 7 passes after
+// one that pages the matrix in.
 Bandwidth streaming_bandwidth(int threads) {
   const int64_t rows = 16384, cols = 16384;
-  std::vector<float> W(size_t(rows * cols)), x(static_cast<size_t>(cols)),
-      y(static_cast<size_t>(rows));
+  LargePageBuffer<float> W(size_t(rows * cols));
+  std::vector<float> x(static_cast<size_t>(cols)), y(static_cast<size_t>(rows));
   const std::vector<float> bias(static_cast<size_t>(rows), 0.f);
-  for (size_t i = 0; i < W.size(); ++i) W[i] = float(i % 7) * 0.125f;
+  for (size_t i = 0; i < W.size(); ++i) W.data()[i] = float(i % 7) * 0.125f;
   for (size_t i = 0; i < x.size(); ++i) x[i] = float(i % 5) * 0.25f;
   ThreadPool pool(threads);
   std::vector<float> sums(size_t(threads), 0.f);
@@ -451,7 +453,7 @@ int run(const Options& o) {
   for (int t : o.threads) bandwidth.push_back(streaming_bandwidth(t));
   for (const Bandwidth& b : bandwidth)
     std::printf(
-        "Weight streaming over a 1.07 GB fp32 matrix, %d thread%s: gemv_f32 %.1f GB/s; a plain "
+        "Weight streaming over a 1.07 GB fp32 matrix on 2 MiB pages, %d thread%s: gemv_f32 %.1f GB/s; a plain "
         "read of 4 rows at a time %.1f GB/s\n",
         b.threads, b.threads == 1 ? "" : "s", b.gemv_gb_per_s, b.read4_gb_per_s);
 
@@ -480,6 +482,7 @@ int run(const Options& o) {
     int threads;
     std::string prec;
     double median_ms;
+    Bandwidth bandwidth;
   };
   std::vector<PaperRow> paper_rows;
   double paper_bytes_fp32 = 0, paper_bytes_bf16 = 0;
@@ -523,7 +526,8 @@ int run(const Options& o) {
                     ratio(ort.latency, ours).c_str(), load_average_1min());
         std::fflush(stdout);
         if (prec == "bf16") notes.push_back(str("our bf16: ", description));
-        if (paper) paper_rows.push_back({t, prec, ours.median_ms});
+        // The limit is measured again right after the row, so that the two are side by side.
+        if (paper) paper_rows.push_back({t, prec, ours.median_ms, streaming_bandwidth(t)});
       }
     }
     std::filesystem::remove(onnx);
@@ -537,20 +541,19 @@ int run(const Options& o) {
   if (paper_bytes_fp32 > 0) {
     std::printf(
         "Paper variant's weights: %.3f GB fp32, %.3f GB bf16. Streaming limit = weight bytes / "
-        "bandwidth, at gemv_f32's rate and at the plain read's:\n",
+        "bandwidth measured right after the row, at gemv_f32's rate and at the plain read's:\n",
         paper_bytes_fp32 / 1e9, paper_bytes_bf16 / 1e9);
-    for (const PaperRow& r : paper_rows)
-      for (const Bandwidth& b : bandwidth)
-        if (b.threads == r.threads) {
-          const double bytes = r.prec == "bf16" ? paper_bytes_bf16 : paper_bytes_fp32;
-          const double gemv_ms = bytes / (b.gemv_gb_per_s * 1e9) * 1e3;
-          const double read_ms = bytes / (b.read4_gb_per_s * 1e9) * 1e3;
-          std::printf(
-              "  %d thread(s) %s: limit %.1f ms (gemv_f32), %.1f ms (read); ours %.1f ms = "
-              "%.2fx, %.2fx\n",
-              r.threads, r.prec.c_str(), gemv_ms, read_ms, r.median_ms, r.median_ms / gemv_ms,
-              r.median_ms / read_ms);
-        }
+    for (const PaperRow& r : paper_rows) {
+      const Bandwidth& b = r.bandwidth;
+      const double bytes = r.prec == "bf16" ? paper_bytes_bf16 : paper_bytes_fp32;
+      const double gemv_ms = bytes / (b.gemv_gb_per_s * 1e9) * 1e3;
+      const double read_ms = bytes / (b.read4_gb_per_s * 1e9) * 1e3;
+      std::printf(
+          "  %d thread(s) %s: gemv_f32 %.1f GB/s, read %.1f GB/s: limit %.1f ms (gemv_f32), "
+          "%.1f ms (read); ours %.1f ms = %.2fx, %.2fx\n",
+          r.threads, r.prec.c_str(), b.gemv_gb_per_s, b.read4_gb_per_s, gemv_ms, read_ms,
+          r.median_ms, r.median_ms / gemv_ms, r.median_ms / read_ms);
+    }
   }
   return 0;
 }
