@@ -108,7 +108,10 @@ TEST(EngineTest, FileRoundTripRunsBitIdentically) {
 
 // bf16 against fp32 on random generators, whose unnormalised activations amplify rounding far more
 // than a trained model's (docs/model_format.md states the bound measured on a trained one): within
-// 15% of the outputs' scale, and the native and emulated paths within 1% of it of each other.
+// 15% of the outputs' scale, and the native and emulated paths within 3% of it of each other: they
+// multiply the same bf16 operands, but a different order of fp32 sums can flip the bf16 rounding
+// of a later layer's input, which these networks amplify (1-2% seen, depending on the build's
+// floating-point contraction); a wrong operand layout would be off by the whole scale.
 TEST(EngineTest, Bf16NativeAndEmulatedStayCloseToFp32) {
   auto g = random_generator(small_net(true), 14);
   InferenceEngine fp32(fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info));
@@ -136,7 +139,7 @@ TEST(EngineTest, Bf16NativeAndEmulatedStayCloseToFp32) {
     std::printf("bf16: worst %.4g rad, native vs emulated %.4g rad, output scale %.3g rad\n", worst, paths, scale);
     EXPECT_LT(worst, 0.15 * scale);
     EXPECT_GT(worst, 0.0);  // bf16 really rounded something
-    EXPECT_LT(paths, 0.01 * scale);
+    EXPECT_LT(paths, 0.03 * scale);
   }
 }
 
