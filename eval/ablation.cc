@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <thread>
 
 #include "core/config_reader.h"
@@ -305,11 +306,21 @@ std::vector<ClaimResult> judge_claims(const std::vector<RunEvaluation>& runs,
 
 namespace {
 
+// `text` without its leading comment lines: a composed train config's first line names the files
+// by the paths the command was given, which depend on the working directory.
+std::string_view without_leading_comments(std::string_view text) {
+  while (!text.empty() && text.front() == '#') {
+    const size_t eol = text.find('\n');
+    text.remove_prefix(eol == std::string_view::npos ? text.size() : eol + 1);
+  }
+  return text;
+}
+
 // Writes `text` to `path`, or checks that the file already there holds it (a rerun of the same
-// ablation); Error naming the file when it differs.
+// ablation, from any working directory); Error naming the file when it differs.
 void write_or_check(const std::string& path, const std::string& text, const std::string& what) {
   if (fs::exists(path)) {
-    if (read_text_file(path, "file") != text)
+    if (without_leading_comments(read_text_file(path, "file")) != without_leading_comments(text))
       throw Error(str("'", path, "' holds another ", what,
                       " than this ablation config makes: this output directory was made by "
                       "another config (or an edited one); choose another --out"));

@@ -211,6 +211,13 @@ TEST(AblationRunTest, RunsResumesAndReports) {
   EXPECT_EQ(fs::last_write_time(d + "/out/runs/nostn/last.ckpt"), ckpt_time);
   EXPECT_EQ(testing::read_bytes(r.report_dir + "/metrics.csv"), before);
 
+  // The same config named by another path (as from another working directory) reuses it: the
+  // composed train configs' first line, which names the files, is not what must match.
+  AblateOptions other = o;
+  other.config_path = d + "/./ablation.yaml";
+  ASSERT_TRUE(run_ablation(other).finished);
+  EXPECT_EQ(testing::read_bytes(r.report_dir + "/metrics.csv"), before);
+
   // An edited config does not reuse the directory.
   write(cfg, testing::read_bytes(cfg) + "# edited\n");
   EXPECT_NE(error_of([&] { run_ablation(o); }).find("another config"), std::string::npos);
