@@ -1,4 +1,5 @@
-// transteleop infer --model model.ttm --input PNG_OR_DIR [--threads N] [--json] [--save-input DIR]:
+// transteleop infer --model model.ttm --input PNG_OR_DIR [--threads N] [--json] [--save-input DIR]
+//                   [--profile]:
 // joint angles for 16-bit depth frames (mm), cropped as on the robot, on the runtime engine.
 #include <algorithm>
 #include <chrono>
@@ -45,6 +46,7 @@ int run_infer_command(int argc, char** argv) {
   p.option("input", "PNG_OR_DIR", "a depth PNG or a directory of them (sorted by name)");
   p.option("threads", "N", "engine threads", "1");
   p.flag("json", "one JSON object a line: {\"input\", \"joints_rad\": {name: rad}, \"latency_ms\"}");
+  p.flag("profile", "after the frames, each layer's mean time per frame and the kernel that ran it");
   p.option("save-input", "DIR", "write each frame's network input there (S x S float32 LE, raw, "
            "<frame name>.f32)");
   p.epilog("Example:\n  transteleop infer --model out/demo/model.ttm --input out/demo/frames --json\n");
@@ -52,7 +54,7 @@ int run_infer_command(int argc, char** argv) {
   if (!p.has("model")) throw Error("--model MODEL.ttm is required");
   if (!p.has("input")) throw Error("--input PNG_OR_DIR is required");
   const std::vector<std::string> frames = input_frames(p.get("input"));
-  InferenceEngine engine(read_model_file(p.get("model")), {.threads = p.get_int("threads")});
+  InferenceEngine engine(read_model_file(p.get("model")), {.threads = p.get_int("threads"), .profile = p.flag_set("profile")});
   const InferenceModel& m = engine.model();
   const bool json = p.flag_set("json");
   const std::string save = p.get("save-input");
@@ -114,6 +116,15 @@ int run_infer_command(int argc, char** argv) {
   }
   std::fprintf(info, "%zu frame(s), %d without a hand; network latency median %.2f ms, p99 %.2f ms\n",
                frames.size(), failed, percentile(latencies, 50), percentile(latencies, 99));
+  const std::vector<LayerTiming> timings = engine.layer_timings();
+  if (!timings.empty()) {
+    double total = 0;
+    for (const LayerTiming& t : timings) total += t.mean_ms;
+    std::fprintf(info, "per layer, mean ms a frame (%.2f ms in all):\n", total);
+    for (const LayerTiming& t : timings)
+      std::fprintf(info, "  %-18s %8.3f  %5.1f%%  %s\n", t.name.c_str(), t.mean_ms, 100 * t.mean_ms / total,
+                   t.kernel.c_str());
+  }
   return failed == int(frames.size()) ? 1 : 0;
 }
 

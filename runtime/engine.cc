@@ -1,5 +1,6 @@
 #include "runtime/engine.h"
 
+#include <chrono>
 #include <cstring>
 #include <vector>
 
@@ -58,6 +59,7 @@ struct InferenceEngine::Impl {
     // warm-up frame when the input's size is known.
     bool winograd_candidate = false;
     std::unique_ptr<FrozenWinograd3x3> winograd;
+    double total_ns = 0;  // EngineOptions::profile
   };
 
   Impl(InferenceModel m, const EngineOptions& o)
@@ -70,6 +72,7 @@ struct InferenceEngine::Impl {
     bf16 = model.precision == ModelPrecision::kBf16;
     emulate = bf16 && (o.force_bf16_emulation || !cpu_has_native_bf16());
     forced = o.force_bf16_emulation;
+    profile = o.profile;
     ctx.training = false;
     ctx.frozen_weights = true;
     // At batch 1 our Winograd kernels lose to oneDNN's direct primitives (docs/performance.md).
@@ -119,8 +122,31 @@ struct InferenceEngine::Impl {
 
   Layer& next() { return layers[cursor++]; }
 
-  // y = act(conv(reflect_pad(x)))
+  using Clock = std::chrono::steady_clock;
+
+  // Adds the time since t0 to `ns` when profiling.
+  void lap(Clock::time_point t0, double* ns) const {
+    if (profile && counting) *ns += double(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
+  }
+
   const Tensor& conv(const Tensor& x) {
+    const auto t0 = Clock::now();
+    Layer& L = layers[cursor];
+    const Tensor& y = conv_impl(x);
+    lap(t0, &L.total_ns);
+    return y;
+  }
+
+  const Tensor& linear(const Tensor& x) {
+    const auto t0 = Clock::now();
+    Layer& L = layers[cursor];
+    const Tensor& y = linear_impl(x);
+    lap(t0, &L.total_ns);
+    return y;
+  }
+
+  // y = act(conv(reflect_pad(x)))
+  const Tensor& conv_impl(const Tensor& x) {
     Layer& L = next();
     if (L.winograd_candidate && !L.winograd) {
       const int H = x.dim(2), W = x.dim(3);
@@ -161,7 +187,7 @@ struct InferenceEngine::Impl {
   }
 
   // y = act(x W^T + b), x (1, in), on the engine's matrix-vector kernels (runtime/gemv.h).
-  const Tensor& linear(const Tensor& x) {
+  const Tensor& linear_impl(const Tensor& x) {
     Layer& L = next();
     const FoldedLayer& s = *L.spec;
     TT_CHECK(x.size() == s.in, "engine: ", s.name, " input ", x.shape());
@@ -197,17 +223,23 @@ struct InferenceEngine::Impl {
     const Tensor* x = &input;
     if (model.net.use_stn) {
       conv(input);  // loc1
+      auto t0 = Clock::now();
       pool2.forward(ctx, layers[0].out, &p1, &pool_cache1);
       activation_forward(ctx, Activation::kReLU, &p1);
+      lap(t0, &other_ns[kPoolNs]);
       conv(p1);  // loc2
+      t0 = Clock::now();
       pool2.forward(ctx, layers[1].out, &p2, &pool_cache2);
       activation_forward(ctx, Activation::kReLU, &p2);
       flatten_forward(p2, &flat);
+      lap(t0, &other_ns[kPoolNs]);
       const Tensor& h1 = linear(flat);
       const Tensor& h2 = linear(h1);
       const Tensor& theta = linear(h2);
+      t0 = Clock::now();
       grid_maker.forward(ctx, theta, &grid);
       sampler.forward(ctx, input, grid, &warped, &sampler_cache);
+      lap(t0, &other_ns[kSampleNs]);
       x = &warped;
     }
     const int downs = 5;  // stem + 4 stride-2 convs
@@ -216,14 +248,31 @@ struct InferenceEngine::Impl {
       const Tensor& h = conv(*x);
       const Tensor& b = conv(h);
       Tensor& sum = res_out[r % 2];
+      const auto t0 = Clock::now();
       add_forward(ctx, *x, b, &sum);
+      lap(t0, &other_ns[kAddNs]);
       x = &sum;
     }
     flatten_forward(*x, &flat2);
     const Tensor* z = &flat2;
     while (cursor < layers.size()) z = &linear(*z);
     std::memcpy(joints_rad, z->data(), sizeof(float) * size_t(model.joints()));
+    if (counting) ++frames;
+    counting = true;  // the warm-up frame in the constructor is not counted
   }
+
+  std::string kernel_of(const Layer& L) const {
+    const std::string prec = !bf16 ? "fp32" : emulate ? "bf16 emulated" : "bf16 native";
+    if (L.spec->kind != FoldedLayer::Kind::kConv) return "gemv " + prec;
+    if (L.winograd) return "Winograd F(2x2,3x3) " + prec;
+    if (L.thin) return std::string("direct loops ") + (bf16 ? "bf16 emulated" : "fp32");
+    return "oneDNN " + (emulate ? std::string("fp32 on bf16-rounded inputs") : prec);
+  }
+
+  enum { kPoolNs, kSampleNs, kAddNs, kOtherCount };
+  double other_ns[kOtherCount] = {};
+  bool profile = false, counting = false;
+  int64_t frames = 0;
 
   InferenceModel model;
   ThreadPool pool;
@@ -251,6 +300,24 @@ void InferenceEngine::run(const float* input, float* joints_rad) { impl_->run(in
 const InferenceModel& InferenceEngine::model() const { return impl_->model; }
 bool InferenceEngine::bf16_emulated() const { return impl_->emulate; }
 int InferenceEngine::threads() const { return impl_->pool.num_threads(); }
+std::vector<LayerTiming> InferenceEngine::layer_timings() const {
+  const Impl& m = *impl_;
+  std::vector<LayerTiming> out;
+  if (!m.profile || m.frames == 0) return out;
+  const double per = 1e-6 / double(m.frames);
+  const auto add = [&](std::string name, std::string kernel, double ns) {
+    out.push_back({std::move(name), std::move(kernel), ns * per});
+  };
+  for (size_t i = 0; i < m.layers.size(); ++i) {
+    const Impl::Layer& L = m.layers[i];
+    add(L.spec->name, m.kernel_of(L), L.total_ns);
+    if (L.spec->name == "stn.loc2") add("stn.pool+relu", "nn", m.other_ns[Impl::kPoolNs]);
+    if (L.spec->name == "stn.fc3") add("stn.grid+sample", "nn", m.other_ns[Impl::kSampleNs]);
+  }
+  if (m.model.net.residual_blocks > 0) add("residual adds", "nn", m.other_ns[Impl::kAddNs]);
+  return out;
+}
+
 int InferenceEngine::winograd_layers() const {
   int n = 0;
   for (const Impl::Layer& L : impl_->layers) n += L.winograd != nullptr;

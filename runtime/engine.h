@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "runtime/inference_model.h"
 
@@ -23,6 +24,16 @@ struct EngineOptions {
   // on Winograd F(2x2, 3x3) with weights transformed once (nn/kernels/winograd_frozen.h); false:
   // on oneDNN's direct kernels like the other convs.
   bool winograd = true;
+  // Time every layer of every run() (steady_clock around each; no allocation), for
+  // layer_timings().
+  bool profile = false;
+};
+
+// One layer's share of the frames run with EngineOptions::profile.
+struct LayerTiming {
+  std::string name;    // the model's layer name ("enc.res0.branch1"), or "stn.sample", "residual add"
+  std::string kernel;  // what ran it: "Winograd F(2x2,3x3) fp32", "oneDNN", "direct loops", "gemv bf16 native", ...
+  double mean_ms = 0;  // per frame
 };
 
 // Whether this CPU has native bf16 dot products (AVX512-BF16 or AMX-BF16).
@@ -48,6 +59,9 @@ class InferenceEngine {
   int threads() const;
   // How many convs run on Winograd (EngineOptions::winograd).
   int winograd_layers() const;
+  // Per-layer mean time of the frames run since construction (the warm-up frame not counted), in
+  // run order; empty unless EngineOptions::profile.
+  std::vector<LayerTiming> layer_timings() const;
   // The STN-warped input of the last run (1, 1, S, S), or null without the STN.
   const Tensor* warped_input() const;
 

@@ -196,6 +196,19 @@ TEST(InferCommandTest, JsonLinesAndSavedInputs) {
   const CropResult c = crop_hand(read_depth_png_u16((dir / "frames" / "a.png").string()), engine.model().info.crop);
   ASSERT_TRUE(c.found);
   EXPECT_EQ(std::memcmp(c.image.ptr<float>(0), x.data(), x.size() * 4), 0);
+
+  // --profile: a line per layer after the summary, each naming its kernel.
+  const std::string pcmd = std::string(TT_CLI_BINARY) + " infer --model " + ttm + " --input " +
+                           (dir / "frames" / "a.png").string() + " --profile 2>&1";
+  std::FILE* ppipe = popen(pcmd.c_str(), "r");
+  ASSERT_NE(ppipe, nullptr);
+  std::string prof;
+  while (size_t n = std::fread(buf, 1, sizeof buf, ppipe)) prof.append(buf, n);
+  EXPECT_EQ(pclose(ppipe), 0) << prof;
+  EXPECT_NE(prof.find("per layer, mean ms a frame"), std::string::npos) << prof;
+  EXPECT_NE(prof.find("enc.res0.branch1"), std::string::npos) << prof;
+  EXPECT_NE(prof.find("Winograd F(2x2,3x3) bf16"), std::string::npos) << prof;  // a bf16 model
+  EXPECT_NE(prof.find("gemv bf16"), std::string::npos) << prof;
 }
 
 }  // namespace

@@ -143,6 +143,32 @@ TEST(EngineTest, Bf16NativeAndEmulatedStayCloseToFp32) {
   }
 }
 
+TEST(EngineTest, ProfileTimesEveryLayer) {
+  auto g = random_generator(small_net(true), 16);
+  const InferenceModel m = fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info);
+  const size_t layers = m.layers.size();
+  InferenceEngine plain(m), profiled(m, {.profile = true});
+  std::vector<float> a(22), b(22);
+  const std::vector<float> x = random_input(96, 6);
+  for (int f = 0; f < 3; ++f) {
+    plain.run(x.data(), a.data());
+    profiled.run(x.data(), b.data());
+  }
+  EXPECT_EQ(a, b);  // timing changes nothing
+  EXPECT_TRUE(plain.layer_timings().empty());
+  const std::vector<LayerTiming> t = profiled.layer_timings();
+  ASSERT_EQ(t.size(), layers + 3);  // + the STN's pooling and sampling, the residual adds
+  EXPECT_EQ(t[0].name, "stn.loc1");
+  int winograd = 0;
+  for (const LayerTiming& l : t) {
+    EXPECT_GT(l.mean_ms, 0.0) << l.name;
+    EXPECT_FALSE(l.kernel.empty()) << l.name;
+    winograd += l.kernel.rfind("Winograd", 0) == 0;
+  }
+  EXPECT_EQ(winograd, 4);
+  EXPECT_EQ(t.back().name, "residual adds");
+}
+
 TEST(EngineTest, RejectsBadThreadCounts) {
   auto g = random_generator(small_net(false), 15);
   const InferenceModel m = fold_transteleop(g.net->config(), g.tensors, g.joint_map, g.info);
