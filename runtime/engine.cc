@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/large_page_buffer.h"
 #include "core/thread_pool.h"
 #include "nn/exec_context.h"
 #include "nn/kernels/conv2d_direct.h"
@@ -18,7 +19,6 @@
 #include "nn/layers/tensor_ops.h"
 #include "runtime/bf16.h"
 #include "runtime/gemv.h"
-#include "core/large_page_buffer.h"
 
 namespace transteleop {
 
@@ -75,7 +75,8 @@ struct InferenceEngine::Impl {
     profile = o.profile;
     ctx.training = false;
     ctx.frozen_weights = true;
-    // At batch 1 our Winograd kernels lose to oneDNN's direct primitives (docs/performance.md).
+    // nn's Winograd layers (which transform the weights in every call) lose to oneDNN's direct
+    // primitives at batch 1; the residual convs take FrozenWinograd3x3 instead (options.winograd).
     ctx.winograd = false;
     ctx.fast = true;
     ctx.bf16 = bf16 && !emulate;
@@ -129,21 +130,16 @@ struct InferenceEngine::Impl {
     if (profile && counting) *ns += double(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
   }
 
-  const Tensor& conv(const Tensor& x) {
+  // The next layer through `impl`, its time added to the layer's when profiling.
+  const Tensor& timed(const Tensor& (Impl::*impl)(const Tensor&), const Tensor& x) {
     const auto t0 = Clock::now();
     Layer& L = layers[cursor];
-    const Tensor& y = conv_impl(x);
+    const Tensor& y = (this->*impl)(x);
     lap(t0, &L.total_ns);
     return y;
   }
-
-  const Tensor& linear(const Tensor& x) {
-    const auto t0 = Clock::now();
-    Layer& L = layers[cursor];
-    const Tensor& y = linear_impl(x);
-    lap(t0, &L.total_ns);
-    return y;
-  }
+  const Tensor& conv(const Tensor& x) { return timed(&Impl::conv_impl, x); }
+  const Tensor& linear(const Tensor& x) { return timed(&Impl::linear_impl, x); }
 
   // y = act(conv(reflect_pad(x)))
   const Tensor& conv_impl(const Tensor& x) {

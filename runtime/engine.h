@@ -3,10 +3,10 @@
 //
 // Every buffer, kernel primitive and bf16 weight copy is made at construction, which also runs one
 // warm-up frame, so run() allocates nothing (tests/runtime/engine_test.cc checks it).
-// bf16 models: where the CPU has AVX512-BF16 (or AMX), the products take bf16 operands on oneDNN's
-// bf16 kernels with fp32 accumulation; elsewhere (or when forced) they are emulated: each layer's
-// input is rounded to bf16 and multiplied in fp32 by the bf16-exact weights, which computes the
-// same products up to the order of the fp32 sums.
+// bf16 models: where the CPU has AVX512-BF16 (or AMX), the products take bf16 operands (oneDNN's
+// bf16 kernels, vdpbf16ps in the Winograd convs and gemv) with fp32 accumulation; elsewhere (or
+// when forced) they are emulated: the same bf16-rounded operands multiplied in fp32, which
+// computes the same products up to the order of the fp32 sums.
 #pragma once
 
 #include <memory>
