@@ -93,12 +93,12 @@ int reflect(int i, int n) {
   return i;
 }
 
-bool native_bf16_cpu() {
+}  // namespace
+
+bool FrozenWinograd3x3::native_bf16_available() {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512bf16");
 }
-
-}  // namespace
 
 bool FrozenWinograd3x3::supports(int C, int O, int H, int W, int reflect_pad, std::string* why) {
   std::string reason;
@@ -119,7 +119,7 @@ FrozenWinograd3x3::FrozenWinograd3x3(const Tensor& weight, const Tensor& bias, i
     throw Error(str("FrozenWinograd3x3: weight ", weight.shape(), ", expected (O, C, 3, 3)"));
   if (bias.size() != O_) throw Error(str("FrozenWinograd3x3: bias ", bias.shape(), " for ", O_, " outputs"));
   if (!supports(C_, O_, H, W, reflect_pad, &why)) throw Error(str("FrozenWinograd3x3: ", why));
-  if (precision == Precision::kBf16Native && !native_bf16_cpu())
+  if (precision == Precision::kBf16Native && !native_bf16_available())
     throw Error("FrozenWinograd3x3: native bf16 needs AVX512-BF16, which this CPU lacks");
   Hp_ = H + 2 * pad_, Wp_ = W + 2 * pad_;
   Ho_ = Hp_ - 2, Wo_ = Wp_ - 2;

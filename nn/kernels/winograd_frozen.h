@@ -31,6 +31,9 @@ class FrozenWinograd3x3 {
   // not, why (for the caller's log and tests).
   static bool supports(int C, int O, int H, int W, int reflect_pad, std::string* why = nullptr);
 
+  // Whether this CPU runs Precision::kBf16Native (AVX512-BF16).
+  static bool native_bf16_available();
+
   // weight (O, C, 3, 3) and bias (O) of a conv on (1, C, H, W) inputs, reflection-padded by
   // reflect_pad (0 or 1) on each side. Error when !supports(...) or kBf16Native without the CPU's
   // support.

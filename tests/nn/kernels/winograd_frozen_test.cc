@@ -55,11 +55,6 @@ void reference(const Case& s, const Tensor& x, const Tensor& W, const Tensor& b,
       }
 }
 
-bool cpu_has_avx512_bf16() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512bf16");
-}
-
 std::vector<float> run(const Case& s, const Tensor& x, const Tensor& W, const Tensor& b,
                        FrozenWinograd3x3::Precision p, int threads) {
   FrozenWinograd3x3 k(W, b, s.H, s.W, s.pad, p);
@@ -89,7 +84,7 @@ TEST(FrozenWinograd3x3, MatchesADirectConvolutionInEveryPrecision) {
         // bf16 operands (relative error 2^-8 each) through transforms that sum up to 4 terms.
         ASSERT_NEAR(emu[i], ref[i], 0.03 * mag[i]) << where << " bf16 emulated, output " << i;
       }
-      if (cpu_has_avx512_bf16()) {
+      if (FrozenWinograd3x3::native_bf16_available()) {
         const std::vector<float> nat = run(s, x, W, b, P::kBf16Native, threads);
         for (size_t i = 0; i < ref.size(); ++i)
           ASSERT_NEAR(nat[i], emu[i], 1e-5 * mag[i]) << where << " bf16 native, output " << i;
@@ -108,7 +103,7 @@ TEST(FrozenWinograd3x3, RefusesWhatItDoesNotTake) {
   EXPECT_TRUE(FrozenWinograd3x3::supports(512, 512, 6, 6, 1, &why)) << why;
   const Tensor W = random_tensor({32, 16, 3, 3}, 1), b = random_tensor({16}, 2);
   EXPECT_THROW(FrozenWinograd3x3(W, b, 6, 6, 1, FrozenWinograd3x3::Precision::kF32), Error);
-  if (!cpu_has_avx512_bf16()) {
+  if (!FrozenWinograd3x3::native_bf16_available()) {
     const Tensor b32 = random_tensor({32}, 2);
     EXPECT_THROW(FrozenWinograd3x3(W, b32, 6, 6, 1, FrozenWinograd3x3::Precision::kBf16Native), Error);
   }
